@@ -107,6 +107,17 @@ def test_settings_reach_scenario_mission_and_assemblage(write, root):
     assert [t.use.gain for t in base.terms] != [t.use.gain for t in follow.terms]
 
 
+def test_an_optional_trigger_parameter_absent_from_the_file_can_be_set(write, root):
+    f = _experiment(write, root, "set:\n  missions.mark.transitions.0.when.urged.range: 12.5\n")
+    exp = load_experiment(f)
+    scenario, _ = exp.load(exp.conditions[0])
+    assert scenario.missions["mark"].triggers[0].params.range == 12.5
+    # A misspelt trigger parameter is named as such, with the fix.
+    f = _experiment(write, root, "set:\n  missions.mark.transitions.0.when.urged.rang: 3\n")
+    (problem,) = _problems(f)
+    assert "no field 'rang' in transitions.0.when.urged (did you mean 'range'?)" in problem
+
+
 def test_factor_settings_override_common_ones(write, root):
     f = _experiment(
         write,

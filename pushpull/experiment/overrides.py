@@ -25,8 +25,9 @@ from typing import Any
 from pydantic import BaseModel
 
 from pushpull.errors import Problem, did_you_mean
-from pushpull.registry import Registry
+from pushpull.registry import Registry, UnknownName
 from pushpull.spec import AssemblageSpec, MissionSpec, Origin, ScenarioSpec
+from pushpull.triggers import COMBINATORS
 from pushpull.yamlio import Located
 
 KINDS = {"scenario": ScenarioSpec, "mission": MissionSpec, "assemblage": AssemblageSpec}
@@ -162,14 +163,22 @@ def _list_index(items: list, seg: str, at: tuple) -> int:
 
 
 def _params_model(kind: str, data: Any, at: tuple, registry: Registry) -> Any:
-    """The Params model of the behaviour at `behaviors.i` of an assemblage, if known."""
-    if kind != "assemblage" or len(at) != 3 or at[0] != "behaviors" or at[2] != "params":
-        return None
-    try:
-        name = data["behaviors"][at[1]]["behavior"]
-        return registry.get("behavior", name).obj.Params
-    except (KeyError, IndexError, TypeError):
-        return None
+    """The Params model of what `at` names, if known: a behaviour's `params` in an assemblage,
+    or a trigger's parameters under a mission's `when` (so optional ones can be set too)."""
+    if kind == "assemblage" and len(at) == 3 and at[0] == "behaviors" and at[2] == "params":
+        try:
+            name = data["behaviors"][at[1]]["behavior"]
+            return registry.get("behavior", name).obj.Params
+        except (KeyError, IndexError, TypeError):
+            return None
+    if kind == "mission" and "when" in at and isinstance(at[-1], str):
+        if at[-1] in COMBINATORS or at[-1] == "when":
+            return None
+        try:
+            return registry.get("trigger", at[-1]).obj.Params
+        except UnknownName:
+            return None
+    return None
 
 
 def resolve(
