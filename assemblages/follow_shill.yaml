@@ -18,4 +18,4 @@ behaviors:
     params: {sphere: 3.5, roles: [mark, shill]}
   - behavior: Wander
     gain: 0.25
-    params: {persistence: 1}
+    params: {persistence: 3}   # open in the paper; fitted to Tables 1-2 (docs/replication.md)

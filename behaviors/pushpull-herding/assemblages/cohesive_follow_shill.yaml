@@ -23,4 +23,4 @@ behaviors:
     params: {sphere: 3.5, roles: [mark, shill]}
   - behavior: Wander
     gain: 0.25
-    params: {persistence: 1}
+    params: {persistence: 3}

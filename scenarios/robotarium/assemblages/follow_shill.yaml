@@ -18,4 +18,4 @@ behaviors:
     params: {sphere: 0.25, roles: [mark, shill]}      # [3.5] floor: safety radius + 0.08
   - behavior: Wander
     gain: 0.25
-    params: {persistence: 1}
+    params: {persistence: 3}

@@ -21,4 +21,4 @@ behaviors:
     params: {sphere: 3.5, roles: [mark, shill]}
   - behavior: Wander
     gain: 0.25
-    params: {persistence: 1}
+    params: {persistence: 3}
