@@ -5,8 +5,11 @@ Runs `experiments/paper.yaml` from scratch into a temporary folder, as
 processes), and prints the wall time, the CPU time of the simulations (summed over workers),
 trials per second, and whether the target (under 30 s of wall time) is met. Because other work
 on the machine slows the wall time, the load average at the start is printed too; CPU time is
-the figure to compare across busy runs. `--json` prints one JSON object; `--baseline FILE`
-compares with such an object saved earlier (ratio > 1: faster now).
+the figure to compare across busy runs. On a virtual machine the host may also take CPU time
+from it for other guests ("steal"); the share of the machine's time stolen during the run is
+printed where Linux reports it (/proc/stat), since it slows the wall time without any change in
+pushpull. `--json` prints one JSON object; `--baseline FILE` compares with such an object saved
+earlier (ratio > 1: faster now).
 
     python benchmarks/paper_experiment.py [--workers N] [--trials N] [--json] [--baseline FILE]
 """
@@ -30,8 +33,28 @@ ROOT = Path(__file__).resolve().parent.parent
 TARGET_S = 30.0
 
 
+def cpu_ticks() -> list[int] | None:
+    """The machine's CPU time so far, in ticks per state (/proc/stat's "cpu" line), if known."""
+    try:
+        with open("/proc/stat") as fh:
+            fields = fh.readline().split()
+    except OSError:
+        return None
+    return [int(v) for v in fields[1:9]] if fields and fields[0] == "cpu" else None
+
+
+def steal_share(before: list[int] | None, after: list[int] | None) -> float | None:
+    """The share of the machine's time taken by the host between two cpu_ticks() readings."""
+    if before is None or after is None or len(before) < 8 or len(after) < 8:
+        return None
+    delta = [b - a for a, b in zip(before, after, strict=True)]
+    total = sum(delta)
+    return round(delta[7] / total, 3) if total > 0 else None
+
+
 def measure(experiment: Path, workers: int, trials: int | None) -> dict:
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
+    ticks = cpu_ticks()
     w0, c0 = time.perf_counter(), time.process_time()
     if workers != 1:
         warm_up()
@@ -42,6 +65,7 @@ def measure(experiment: Path, workers: int, trials: int | None) -> dict:
         rows = read_rows(Path(tmp) / "out")
     wall = time.perf_counter() - w0
     main_cpu = time.process_time() - c0
+    stolen = steal_share(ticks, cpu_ticks())
     # Batches run until their last trial stops: the trial-steps the runtime actually computed.
     longest: dict[str, int] = {}
     count: dict[str, int] = {}
@@ -64,6 +88,7 @@ def measure(experiment: Path, workers: int, trials: int | None) -> dict:
         "trials_per_s": round(outcome.ran / wall, 2),
         "trial_steps_per_cpu_s": round(trial_steps / sim_cpu, 1) if sim_cpu else None,
         "load_average_at_start": load,
+        "steal_share": stolen,
     }
 
 
@@ -95,6 +120,8 @@ def main() -> int:
     print(f"paper experiment: {row['conditions']} conditions, {row['trials']} trials")
     print(f"workers           {row['workers']} (of {report['cores']} cores)")
     print(f"load at start     {row['load_average_at_start']}")
+    if row["steal_share"] is not None:
+        print(f"stolen by host    {row['steal_share']:.1%} of the machine's time during the run")
     print(f"wall time         {row['wall_s']:.2f} s (checking conditions {row['plan_s']:.2f} s)")
     print(f"CPU time          {row['cpu_s']:.2f} s ({row['sim_cpu_s']:.2f} s in simulations)")
     print(f"trials per second {row['trials_per_s']:.2f}")
