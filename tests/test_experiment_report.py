@@ -85,6 +85,8 @@ def test_report_from_a_small_experiment(runs, tmp_path, capsys):
     assert "| means_within | " in text  # the seeds table, one row per check
     means = next(line for line in text.splitlines() if "mean proportions of Tables 1-2" in line)
     assert "of 20 within" in means and ("not checked" in means or "**missed**" in means)
+    chance = next(line for line in text.splitlines() if "chance alone" in line)
+    assert "each of the 20 cells' trials" in chance and "10,000 draws" in chance
     for stem in (
         "proportion_4_marks",
         "proportion_12_marks",

@@ -47,6 +47,24 @@ def test_holm_known_answer():
     assert out[0] == pytest.approx(0.02) and math.isnan(out[1])
 
 
+def test_chance_outside_known_answers():
+    # A cell whose trials all agree never differs; so does a tolerance no gap can pass.
+    c = stats.chance_outside([[0.5] * 20, [0.0, 1.0] * 10], [(20, 20), (20, 20)], 1.0)
+    assert c.per_cell == [0.0, 0.0] and c.expected == 0.0 and c.all_within == 1.0
+    # One trial a side from {0, 1}: the two means differ (by 1) exactly when the draws differ,
+    # with probability 1/2.
+    c = stats.chance_outside([[0.0, 1.0]], [(1, 1)], 0.1, draws=40_000)
+    assert c.per_cell[0] == pytest.approx(0.5, abs=0.01)
+    assert c.all_within == pytest.approx(0.5, abs=0.01) and c.expected == c.per_cell[0]
+    # Two such independent cells: neither differs in a quarter of the draws.
+    c = stats.chance_outside([[0.0, 1.0]] * 2, [(1, 1)] * 2, 0.1, draws=40_000)
+    assert c.expected == pytest.approx(1.0, abs=0.02)
+    assert c.all_within == pytest.approx(0.25, abs=0.01)
+    # The stream is fixed by the seed.
+    again = stats.chance_outside([[0.0, 1.0]] * 2, [(1, 1)] * 2, 0.1, draws=40_000)
+    assert again == c
+
+
 def test_pairwise_is_one_holm_family():
     groups = {"a": [1, 2, 3, 4, 5], "b": [6, 7, 8, 9, 10], "c": [1, 2, 3, 4, 6]}
     pairs = stats.pairwise_mann_whitney(groups)

@@ -295,6 +295,8 @@ class Analysis:
     kruskal: list[KruskalSection] = field(default_factory=list)
     marks: list[MarksComparison] = field(default_factory=list)
     checks: list[Check] = field(default_factory=list)
+    chance: stats.Chance | None = None  # how often an exact model would miss the means target
+    chance_cells: list[Key] = field(default_factory=list)  # the cells of chance.per_cell
 
 
 def fmt_p(p: float) -> str:
@@ -487,6 +489,27 @@ def _check_means(tables: dict[int, list[CellRow]]) -> Check:
     )
 
 
+def means_by_chance(
+    cells: dict[Key, list[Trial]], tables: dict[int, list[CellRow]], pub: Published
+) -> tuple[list[Key], stats.Chance | None]:
+    """How often the means target would be missed if the paper's runs came from this model.
+
+    Each cell of Tables 1-2 that has a published mean is resampled from this run's own trials:
+    one set the size of this run's, one the size of the paper's.
+    """
+    keys = [
+        (r.marks, r.obstacle, r.team)
+        for t in tables.values()
+        for r in t
+        if r.difference is not None
+    ]
+    if not keys:
+        return [], None
+    values = [[t.proportion for t in cells[k]] for k in keys]
+    sizes = [(len(v), pub.trials) for v in values]
+    return keys, stats.chance_outside(values, sizes, MEAN_TOLERANCE)
+
+
 def _check_medians(steps: list[StepsComparison]) -> Check:
     what = f"the medians of Tables 3-4 within {100 * MEDIAN_TOLERANCE:.0f}% of the paper's"
     use = [s for s in steps if s.paper is not None]
@@ -540,6 +563,7 @@ def analyse(run: Run, pub: Published | None = None) -> Analysis:
     ]
     a.kruskal = kruskal_sections(cells)
     a.marks = marks_comparisons(cells)
+    a.chance_cells, a.chance = means_by_chance(cells, a.tables, pub)
     a.checks = [
         _check_pusher_alone(cells),
         _check_push_pull(a.kruskal),

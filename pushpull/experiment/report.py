@@ -83,6 +83,25 @@ def _checks_section(a: Analysis) -> list[str]:
     return _table(["#", "kind", "check", "paper", "this run", "status", "gap"], rows)
 
 
+def _chance_section(a: Analysis) -> list[str]:
+    c = a.chance
+    if c is None:
+        return []
+    ranked = sorted(zip(c.per_cell, a.chance_cells, strict=True), key=lambda x: -x[0])
+    prone = ", ".join(
+        f"{m} marks, obstacle {o}, {t} ({100 * share:.0f}%)" for share, (m, o, t) in ranked[:3]
+    )
+    return [
+        f"How often chance alone misses the means target: resampling each of the "
+        f"{len(c.per_cell)} cells' trials of this run into two sets (as many trials as here, "
+        f"and as the paper's), as though the paper's runs had come from exactly this model "
+        f"({c.draws:,} draws), {c.expected:.1f} of the {len(c.per_cell)} means differ by more "
+        f"than {MEAN_TOLERANCE:.2f} on average, and all are within in {100 * c.all_within:.0f}% "
+        f"of draws. The cells most prone to it: {prone}.",
+        "",
+    ]
+
+
 def _seeds_section(main: Analysis, others: list[Analysis]) -> list[str]:
     runs = [main, *others]
     header = ["check", *(f"seed {r.run.manifest['seed']}" for r in runs)]
@@ -285,7 +304,7 @@ def render(a: Analysis, pub: Published, others: list[Analysis], figures: list[Pa
             "",
         ]
     else:
-        lines += ["## Targets and findings", "", *_checks_section(a)]
+        lines += ["## Targets and findings", "", *_checks_section(a), *_chance_section(a)]
         if others:
             lines += ["### The same checks for other seeds", "", *_seeds_section(a, others)]
             keys = [c["key"] for c in m["conditions"]]

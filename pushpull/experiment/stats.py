@@ -7,6 +7,8 @@
 - `kruskal`: Kruskal-Wallis H over groups (scipy's `kruskal`, tie-corrected).
 - `holm`: Holm's step-down adjustment of a family of p-values (controls the family-wise error
   rate), the correction applied to the post hoc pairwise Mann-Whitney tests.
+- `chance_outside`: a resampling (numpy) of how often two runs of one model would differ by
+  more than a tolerance, cell by cell: what an exact model would score on the means target.
 """
 
 from __future__ import annotations
@@ -105,3 +107,47 @@ def pairwise_mann_whitney(groups: dict[str, Sequence[float]]) -> list[Pairwise]:
     tests = [mann_whitney(groups[a], groups[b]) for a, b in pairs]
     adjusted = holm([t.p for t in tests])
     return [Pairwise(a, b, t, q) for (a, b), t, q in zip(pairs, tests, adjusted, strict=True)]
+
+
+@dataclass(frozen=True)
+class Chance:
+    """How often chance alone puts the means of two runs of the same model apart.
+
+    `per_cell[i]` is the share of draws in which cell i's two means differ by more than the
+    tolerance; `expected` is the mean number of such cells per draw and `all_within` the share
+    of draws with none.
+    """
+
+    draws: int
+    per_cell: list[float]
+    expected: float
+    all_within: float
+
+
+def chance_outside(
+    cells: Sequence[Sequence[float]],
+    sizes: Sequence[tuple[int, int]],
+    tolerance: float,
+    draws: int = 10_000,
+    seed: int = 0,
+) -> Chance:
+    """Resample each cell's values into two runs of the given sizes and compare their means.
+
+    This is what an exact model would score against the paper: cell i's two runs are drawn
+    with replacement from `cells[i]` (sizes[i] trials each), as though both came from the
+    distribution those values were drawn from. The random stream is fixed by `seed`.
+    """
+    rng = np.random.default_rng(seed)
+    beyond = np.zeros((draws, len(cells)), dtype=bool)
+    for i, (values, (na, nb)) in enumerate(zip(cells, sizes, strict=True)):
+        x = np.asarray(values, float)
+        a = x[rng.integers(0, x.size, (draws, na))].mean(axis=1)
+        b = x[rng.integers(0, x.size, (draws, nb))].mean(axis=1)
+        beyond[:, i] = np.abs(a - b) > tolerance + 1e-12
+    per_draw = beyond.sum(axis=1)
+    return Chance(
+        draws,
+        beyond.mean(axis=0).tolist(),
+        float(per_draw.mean()) if draws else math.nan,
+        float((per_draw == 0).mean()) if draws else math.nan,
+    )
