@@ -13,7 +13,7 @@ from pydantic import BaseModel
 from pydantic_core import PydanticUndefined
 
 from pushpull.errors import did_you_mean
-from pushpull.registry import Entry, Registry, default_registry
+from pushpull.registry import DISABLE_VARIABLE, Entry, Registry, default_registry
 
 
 @dataclass(frozen=True)
@@ -110,6 +110,9 @@ def cmd_list(args: argparse.Namespace) -> int:
                         }
                         for p in registry.problems
                     ],
+                    "disabled": [
+                        {"kind": k, "name": n, "provider": d} for k, n, d in registry.disabled
+                    ],
                 },
                 indent=2,
             )
@@ -122,6 +125,11 @@ def cmd_list(args: argparse.Namespace) -> int:
             print("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=False)) + "  " + r[3])
     for line in _problem_lines(registry):
         print(line, file=sys.stderr)
+    for kind, name, dist in registry.disabled:
+        print(
+            f"pushpull: note: {kind} '{name}' from {dist} is not loaded ({DISABLE_VARIABLE})",
+            file=sys.stderr,
+        )
     return 1 if registry.problems else 0
 
 

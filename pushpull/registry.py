@@ -14,6 +14,7 @@ is an error naming both.
 from __future__ import annotations
 
 import importlib.metadata as md
+import os
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -125,6 +126,7 @@ class Registry:
         self.behaviors: dict[str, Entry] = {}
         self.triggers: dict[str, Entry] = {}
         self.problems: list[PluginProblem] = []
+        self.disabled: list[tuple[str, str, str]] = []  # (kind, name, distribution) not loaded
         self._unusable: dict[tuple[str, str], str] = {}  # (kind, name) -> why it is missing
 
     def _table(self, kind: str) -> dict[str, Entry]:
@@ -150,15 +152,21 @@ class Registry:
         table[entry.name] = entry
         return entry
 
-    def load_entry_points(self, eps: md.EntryPoints | None = None) -> int:
+    def load_entry_points(
+        self, eps: md.EntryPoints | None = None, disable: Iterable[str] | None = None
+    ) -> int:
         """Load every entry point of the pushpull groups; return how many were registered.
 
         Failures are recorded in `problems`, never raised. A name offered more than once (by
         two distributions, or already registered) is registered by none. Built-ins that the
         installed pushpull metadata does not declare (a checkout run without installing it)
         are added from `pushpull.behaviors` and `pushpull.triggers` through the same checks.
+        The distributions named in `disable` (default: the environment variable
+        PUSHPULL_DISABLE_PLUGINS, names separated by commas) are not imported at all; pushpull
+        itself cannot be disabled.
         """
         eps = md.entry_points() if eps is None else eps
+        off = disabled_distributions(disable)
         added = 0
         for kind, group in GROUPS.items():
             offers: dict[str, list[Entry]] = {}
@@ -167,6 +175,13 @@ class Registry:
                 provider, version = _dist(ep)
                 if provider == "pushpull":
                     declared_by_pushpull.add(ep.name)
+                elif _normalized(provider) in off:
+                    self.disabled.append((kind, ep.name, provider))
+                    self._unusable.setdefault(
+                        (kind, ep.name),
+                        f"its distribution {provider} is disabled by {DISABLE_VARIABLE}",
+                    )
+                    continue
                 entry = self._load_one(kind, ep, provider, version, ep.load)
                 if entry is not None:
                     offers.setdefault(entry.name, []).append(entry)
@@ -262,8 +277,23 @@ def _clash_message(kind: str, name: str, found: list[Entry]) -> str:
     who = " and ".join(e.describe_origin() for e in found)
     return (
         f"{kind} '{name}' is provided by more than one distribution: {who}; uninstall all but "
-        "one of them (or rename it in one)"
+        f"one of them, or name the others in {DISABLE_VARIABLE} (or rename it in one)"
     )
+
+
+DISABLE_VARIABLE = "PUSHPULL_DISABLE_PLUGINS"
+
+
+def _normalized(distribution: str) -> str:
+    """A distribution name as packaging compares them (PEP 503: case, '-', '_', '.' alike)."""
+    return re.sub(r"[-_.]+", "-", distribution).lower()
+
+
+def disabled_distributions(names: Iterable[str] | None = None) -> set[str]:
+    """The normalized names of the distributions not to load: `names`, or the environment's."""
+    if names is None:
+        names = os.environ.get(DISABLE_VARIABLE, "").split(",")
+    return {_normalized(n.strip()) for n in names if n.strip()}
 
 
 @cache

@@ -267,6 +267,7 @@ def test_two_distributions_providing_one_name_is_an_error_naming_both(fake_dist,
     message = exc.value.args[0]
     assert "alpha-herd 1.0 (alpha_herd:Flock)" in message
     assert "beta-herd 2.0 (beta_herd:Flock)" in message
+    assert "or name the others in PUSHPULL_DISABLE_PLUGINS" in message
     with pytest.raises(SpecError) as spec_exc:
         load_mission(_assemblage(write, "Flock"), reg)
     p = spec_exc.value.problems[0]
@@ -277,6 +278,51 @@ def test_two_distributions_providing_one_name_is_an_error_naming_both(fake_dist,
         and "beta-herd" in p.message
     )
     assert "Repel" in reg.behaviors  # the others are untouched
+
+
+def test_disabling_one_of_two_clashing_distributions_registers_the_other(
+    fake_dist, monkeypatch, write, capsys
+):
+    for dist in ("alpha-herd", "beta-herd"):
+        mod = dist.replace("-", "_")
+        fake_dist(
+            dist,
+            "1.0",
+            {"pushpull.behaviors": {"Flock": f"{mod}:Flock"}},
+            {mod: GOOD.format(cls="Flock", name="Flock")},
+        )
+    # A disabled distribution is never imported: this one would fail if it were.
+    fake_dist(
+        "broken-herd",
+        "0.1",
+        {"pushpull.behaviors": {"Stampede": "broken_herd:Stampede"}},
+        {"broken_herd": "raise RuntimeError('imported although disabled')"},
+    )
+    reg = Registry()
+    reg.load_entry_points(disable=["Beta_Herd", "broken-herd"])  # names compare as pip's do
+    assert reg.problems == []
+    assert reg.behaviors["Flock"].provider == "alpha-herd"
+    assert sorted(reg.disabled) == [
+        ("behavior", "Flock", "beta-herd"),
+        ("behavior", "Stampede", "broken-herd"),
+    ]
+    with pytest.raises(KeyError, match="broken-herd is disabled by PUSHPULL_DISABLE_PLUGINS"):
+        reg.get("behavior", "Stampede")
+    with pytest.raises(SpecError) as exc:
+        load_mission(_assemblage(write, "Stampede"), reg)
+    assert "disabled by PUSHPULL_DISABLE_PLUGINS" in exc.value.problems[0].message
+    # The environment variable does the same for every command; pushpull cannot be disabled.
+    monkeypatch.setenv("PUSHPULL_DISABLE_PLUGINS", "alpha-herd, broken-herd,pushpull")
+    reg = _loaded()
+    assert reg.problems == [] and reg.behaviors["Flock"].provider == "beta-herd"
+    assert "Repel" in reg.behaviors
+    default_registry.cache_clear()
+    try:
+        assert main(["behaviors", "list"]) == 0
+    finally:
+        default_registry.cache_clear()
+    err = capsys.readouterr().err
+    assert "behavior 'Flock' from alpha-herd is not loaded (PUSHPULL_DISABLE_PLUGINS)" in err
 
 
 def test_a_plugin_reusing_a_builtin_name_clashes_with_pushpull(fake_dist):
