@@ -24,6 +24,8 @@ FORMATS = ("gif", "mp4", "html")
 WIDTH_PX = 800  # frame width; the height follows the arena's shape
 DPI = 100
 FPS = 30
+GIF_MAX_FPS = 50  # GIF frame times are in hundredths of a second; browsers slow faster ones
+MP4_MAX_FPS = 120
 ROBOT_SIZE = 60.0  # marker area in points^2
 CLEAR = 255  # the GIF palette index left free (the palette has 255 colours) for "unchanged"
 
@@ -36,11 +38,28 @@ def check_animation_path(path: str | Path) -> str:
     return fmt
 
 
-def check_options(path: str | Path, style_file: str | Path | None = None) -> Style:
-    """Check an animation's file name and style file before any work; the style to draw with."""
+def check_options(
+    path: str | Path, style_file: str | Path | None = None, fps: int | None = None
+) -> Style:
+    """Check an animation's file name, frame rate and style file before any work.
+
+    Returns the style to draw with. `fps` (None: the default) applies to GIF and MP4; a GIF
+    holds at most 50 frames a second, since it stores each frame's time in hundredths of a
+    second and browsers slow faster GIFs down.
+    """
     from pushpull.style import load_style
 
-    check_animation_path(path)
+    fmt = check_animation_path(path)
+    if fps is not None:
+        top = {"gif": GIF_MAX_FPS, "mp4": MP4_MAX_FPS}.get(fmt)
+        if top is None:
+            why = "the replay page has its own speed control; leave out --fps"
+        elif not 1 <= fps <= top:
+            why = f"a .{fmt} plays at 1 to {top} frames a second"
+        else:
+            why = ""
+        if why:
+            raise SpecError([Problem(str(path), 0, 0, f"--fps {fps}: {why}")])
     return load_style(style_file)
 
 

@@ -93,7 +93,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from pushpull.animate import check_options
     from pushpull.progress import Progress
 
-    style = check_options(args.animate, args.style) if args.animate else None
+    style = check_options(args.animate, args.style, args.fps) if args.animate else None
     record = args.out is not None or args.animate is not None
     limit = args.steps or scenario.spec.steps
     with Progress(limit, label="running", detail="1 trial", quiet=args.quiet) as progress:
@@ -115,7 +115,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         write_run(Path(args.out), summary, team, result)
     frames = None
     if args.animate is not None:
-        from pushpull.animate import write_animation
+        from pushpull.animate import FPS, write_animation
         from pushpull.traceplot import Trace
 
         frames = write_animation(
@@ -124,6 +124,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             every=args.every,
             trails=args.trails,
             style=style,
+            fps=args.fps or FPS,
             quiet=args.quiet,
         )
     if args.json:
@@ -152,13 +153,19 @@ def cmd_trace_plot(args: argparse.Namespace) -> int:
 
 
 def cmd_trace_animate(args: argparse.Namespace) -> int:
-    from pushpull.animate import check_options, write_animation
+    from pushpull.animate import FPS, check_options, write_animation
     from pushpull.traceplot import Trace
 
-    style = check_options(args.output, args.style)
+    style = check_options(args.output, args.style, args.fps)
     trace = Trace.load(args.trace)
     frames = write_animation(
-        trace, args.output, every=args.every, trails=args.trails, style=style, quiet=args.quiet
+        trace,
+        args.output,
+        every=args.every,
+        trails=args.trails,
+        style=style,
+        fps=args.fps or FPS,
+        quiet=args.quiet,
     )
     print(f"wrote {args.output} ({frames} frames)")
     return 0
@@ -182,6 +189,11 @@ def _watch_options(p: argparse.ArgumentParser) -> None:
         "--every", type=_at_least_one, default=1, help="one frame every N steps (default: 1)"
     )
     p.add_argument("--trails", action="store_true", help="draw each robot's path so far")
+    p.add_argument(
+        "--fps",
+        type=_at_least_one,
+        help="frames a second of a GIF (at most 50) or MP4 (at most 120); default 30",
+    )
     p.add_argument("--style", help="YAML file of colours by role and state, and markers by role")
     p.add_argument("--quiet", action="store_true", help="no progress display on stderr")
 

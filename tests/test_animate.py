@@ -242,6 +242,41 @@ def test_mission_run_animates_a_short_run(root, tmp_path, capsys):
     assert Image.open(out).n_frames == 4  # steps 0, 10, 20, 30
 
 
+def test_the_frame_rate_sets_each_frame_time(tmp_path):
+    trace = known_trace()
+    gif = tmp_path / "slow.gif"
+    write_animation(trace, gif, every=10, fps=10)
+    image = Image.open(gif)
+    for k in range(image.n_frames):
+        image.seek(k)
+        assert image.info["duration"] == 100  # ms
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    mp4 = tmp_path / "slow.mp4"
+    frames = write_animation(trace, mp4, every=2, fps=12)
+    n, seconds = imageio_ffmpeg.count_frames_and_secs(str(mp4))
+    assert n == frames and seconds == pytest.approx(frames / 12, abs=0.1)
+
+
+@pytest.mark.parametrize(
+    ("name", "fps", "needle"),
+    [
+        ("run.gif", 60, "--fps 60: a .gif plays at 1 to 50 frames a second"),
+        ("run.html", 10, "--fps 10: the replay page has its own speed control"),
+    ],
+)
+def test_a_frame_rate_a_format_cannot_play_is_refused_before_any_work(
+    root, tmp_path, capsys, name, fps, needle
+):
+    with pytest.raises(SpecError) as err:
+        check_options(tmp_path / name, fps=fps)
+    assert needle in err.value.problems[0].message
+    out = tmp_path / name
+    args = ["mission", "run", str(root / "missions/mark.yaml"), "--animate", str(out)]
+    assert main([*args, "--fps", str(fps)]) == 2
+    assert f"{out}:0:0: error: {needle}" in capsys.readouterr().err
+    assert not out.exists()
+
+
 def test_mission_run_refuses_a_bad_animation_option(root, tmp_path, capsys):
     rc = main(["mission", "run", str(root / "missions/mark.yaml"), "--animate", "x.avi"])
     assert rc == 2
