@@ -10,7 +10,7 @@ from pathlib import Path
 from pushpull.errors import SpecError
 
 
-def _print_problems(exc: SpecError, seen: set | None = None) -> None:
+def print_problems(exc: SpecError, seen: set | None = None) -> None:
     """Print each problem once, in file and line order."""
     seen = set() if seen is None else seen
     for p in sorted(exc.problems, key=lambda p: (p.file, p.line, p.col)):
@@ -32,7 +32,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
             else:
                 compile_team(load_scenario(f))  # binding checks every name a scenario uses
         except SpecError as exc:
-            _print_problems(exc, seen)
+            print_problems(exc, seen)
             bad += 1
         else:
             if not args.quiet:
@@ -171,27 +171,29 @@ def cmd_trace_animate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _at_least_one(text: str) -> int:
-    if not text.isdigit() or int(text) < 1:
-        raise argparse.ArgumentTypeError(f"must be a whole number of at least 1 (got '{text}')")
-    return int(text)
+def whole_number(minimum: int):
+    """An argparse type: a whole number written in digits, at least `minimum`."""
 
+    def parse(text: str) -> int:
+        value = int(text) if text.isascii() and text.isdigit() else None
+        if value is None or value < minimum:
+            raise argparse.ArgumentTypeError(
+                f"must be a whole number of at least {minimum} (got '{text}')"
+            )
+        return value
 
-def _seed(text: str) -> int:
-    if not text.isdigit():
-        raise argparse.ArgumentTypeError(f"must be a whole number of at least 0 (got '{text}')")
-    return int(text)
+    return parse
 
 
 def _watch_options(p: argparse.ArgumentParser) -> None:
     """The options shared by every command that animates a run (see docs/watching.md)."""
     p.add_argument(
-        "--every", type=_at_least_one, default=1, help="one frame every N steps (default: 1)"
+        "--every", type=whole_number(1), default=1, help="one frame every N steps (default: 1)"
     )
     p.add_argument("--trails", action="store_true", help="draw each robot's path so far")
     p.add_argument(
         "--fps",
-        type=_at_least_one,
+        type=whole_number(1),
         help="frames a second of a GIF (at most 50) or MP4 (at most 120); default 30",
     )
     p.add_argument("--style", help="YAML file of colours by role and state, and markers by role")
@@ -244,8 +246,8 @@ def build_parser() -> argparse.ArgumentParser:
     run = msub.add_parser("run", help="run a role's mission inside a scenario")
     run.add_argument("mission", help="the mission file (its role must be in the scenario's team)")
     run.add_argument("--scenario", help="scenario file (default: scenarios/default.yaml)")
-    run.add_argument("--seed", type=_seed, help="random seed (default: the scenario's)")
-    run.add_argument("--steps", type=_at_least_one, help="step limit (default: the scenario's)")
+    run.add_argument("--seed", type=whole_number(0), help="random seed (default: the scenario's)")
+    run.add_argument("--steps", type=whole_number(1), help="step limit (default: the scenario's)")
     run.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     run.add_argument("--out", help="folder for summary.json, trace.csv and trajectories.png")
     run.add_argument(
@@ -307,7 +309,7 @@ def main(argv: list[str] | None = None) -> int:
             warn_problems()
         return args.func(args)
     except SpecError as exc:
-        _print_problems(exc)
+        print_problems(exc)
         return 2
     except KeyboardInterrupt:
         print("pushpull: interrupted", file=sys.stderr)

@@ -8,29 +8,8 @@ import signal
 import sys
 from pathlib import Path
 
+from pushpull.cli import print_problems, whole_number
 from pushpull.errors import SpecError
-
-
-def _count(minimum: int):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            value = None
-        if value is None or value < minimum:
-            raise argparse.ArgumentTypeError(
-                f"must be a whole number of at least {minimum} (got '{text}')"
-            )
-        return value
-
-    return parse
-
-
-def _print_problems(exc: SpecError, seen: set) -> None:
-    for p in sorted(exc.problems, key=lambda p: (p.file, p.line, p.col)):
-        if p not in seen:
-            seen.add(p)
-            print(p, file=sys.stderr)
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -43,7 +22,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
             exp = load_experiment(f)
             check_experiment(exp)
         except SpecError as exc:
-            _print_problems(exc, seen)
+            print_problems(exc, seen)
             bad += 1
             continue
         if not args.quiet:
@@ -150,7 +129,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     run.add_argument("experiment", help="the experiment file")
     run.add_argument("--out", required=True, help="results folder (trials.csv, run.json)")
     run.add_argument(
-        "--workers", type=_count(1), help="processes to spread conditions over (default: all cores)"
+        "--workers",
+        type=whole_number(1),
+        help="processes to spread conditions over (default: all cores)",
     )
     run.add_argument(
         "--scheduler",
@@ -158,9 +139,15 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="run the trials on this Dask scheduler's cluster (default: $PUSHPULL_SCHEDULER; "
         "without either, local processes)",
     )
-    run.add_argument("--seed", type=_count(0), help="the experiment's seed (default: the file's)")
-    run.add_argument("--trials", type=_count(1), help="trials per condition (default: the file's)")
-    run.add_argument("--steps", type=_count(1), help="step limit per trial (default: the file's)")
+    run.add_argument(
+        "--seed", type=whole_number(0), help="the experiment's seed (default: the file's)"
+    )
+    run.add_argument(
+        "--trials", type=whole_number(1), help="trials per condition (default: the file's)"
+    )
+    run.add_argument(
+        "--steps", type=whole_number(1), help="step limit per trial (default: the file's)"
+    )
     run.add_argument("-q", "--quiet", action="store_true", help="no progress display")
     run.set_defaults(func=cmd_run)
 
