@@ -315,11 +315,15 @@ def write_animation(
     every: int = 1,
     trails: bool = False,
     style: Style | None = None,
-    fps: int = FPS,
+    fps: int | None = None,
     quiet: bool = False,
 ) -> int:
-    """Write the trace as a .gif, .mp4 or .html file (by suffix); returns the number of frames."""
+    """Write the trace as a .gif, .mp4 or .html file (by suffix); returns the number of frames.
+
+    `fps` is the frame rate of a GIF or MP4 (None: FPS).
+    """
     out = Path(out)
+    fps = fps or FPS
     fmt = check_animation_path(out)
     steps = frame_steps(trace.n_steps, every)
     if fmt == "html":

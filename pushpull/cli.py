@@ -115,18 +115,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         write_run(Path(args.out), summary, team, result)
     frames = None
     if args.animate is not None:
-        from pushpull.animate import FPS, write_animation
         from pushpull.traceplot import Trace
 
-        frames = write_animation(
-            Trace.from_run(team, result),
-            args.animate,
-            every=args.every,
-            trails=args.trails,
-            style=style,
-            fps=args.fps or FPS,
-            quiet=args.quiet,
-        )
+        frames = _animate(Trace.from_run(team, result), args.animate, args, style)
     if args.json:
         print(json.dumps(summary))
     else:
@@ -153,20 +144,11 @@ def cmd_trace_plot(args: argparse.Namespace) -> int:
 
 
 def cmd_trace_animate(args: argparse.Namespace) -> int:
-    from pushpull.animate import FPS, check_options, write_animation
+    from pushpull.animate import check_options
     from pushpull.traceplot import Trace
 
     style = check_options(args.output, args.style, args.fps)
-    trace = Trace.load(args.trace)
-    frames = write_animation(
-        trace,
-        args.output,
-        every=args.every,
-        trails=args.trails,
-        style=style,
-        fps=args.fps or FPS,
-        quiet=args.quiet,
-    )
+    frames = _animate(Trace.load(args.trace), args.output, args, style)
     print(f"wrote {args.output} ({frames} frames)")
     return 0
 
@@ -183,6 +165,21 @@ def whole_number(minimum: int):
         return value
 
     return parse
+
+
+def _animate(trace, out: str, args: argparse.Namespace, style) -> int:
+    """Write `trace` to `out` with the options of _watch_options; the number of frames."""
+    from pushpull.animate import write_animation
+
+    return write_animation(
+        trace,
+        out,
+        every=args.every,
+        trails=args.trails,
+        style=style,
+        fps=args.fps,
+        quiet=args.quiet,
+    )
 
 
 def _watch_options(p: argparse.ArgumentParser) -> None:
