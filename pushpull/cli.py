@@ -95,6 +95,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     style = check_options(args.animate, args.style, args.fps) if args.animate else None
     record = args.out is not None or args.animate is not None
+    vectors = _vectors_to_record(args, scenario, record)
+    if vectors is False:
+        return 2
     limit = args.steps or scenario.spec.steps
     with Progress(limit, label="running", detail="1 trial", quiet=args.quiet) as progress:
         team, result = simulate(
@@ -105,6 +108,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             on_step=lambda t, active: progress.update(),
             team=team,
             target=target,
+            vectors=vectors,
         )
     summary = summarize(
         team, result, mission=str(args.mission), role=_role_of(scenario, args.mission)
@@ -127,10 +131,45 @@ def cmd_run(args: argparse.Namespace) -> int:
 
             print(format_report(summary["robotarium"]))
         if args.out is not None:
-            print(f"wrote      {args.out}/summary.json, trace.csv, trajectories.png")
+            extra = ", vectors.npz" if vectors else ""
+            print(f"wrote      {args.out}/summary.json, trace.csv, trajectories.png{extra}")
         if frames is not None:
             print(f"wrote      {args.animate} ({frames} frames)")
     return 0
+
+
+def _vectors_to_record(args: argparse.Namespace, scenario, record: bool):
+    """The robots whose vectors `mission run` records: None for none, False after an error."""
+    from pushpull.vectors import check_robots
+
+    n = sum(rs.count for rs in scenario.spec.team.values())
+    if args.vectors is not None and not record:
+        print(
+            "pushpull: error: --vectors records into the run's files: add --out DIR or "
+            "--animate FILE",
+            file=sys.stderr,
+        )
+        return False
+    if not record:
+        return None
+    robots = list(range(n)) if args.vectors in (None, "all") else args.vectors
+    try:
+        check_robots(robots, n)
+    except ValueError as exc:
+        print(f"pushpull: error: {exc}", file=sys.stderr)
+        return False
+    return robots or None
+
+
+def _robots(text: str):
+    """An argparse type for --vectors: 'all', 'none' or robot numbers."""
+    from pushpull.vectors import parse_robots
+
+    try:
+        robots = parse_robots(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return "all" if robots is None else robots
 
 
 def cmd_trace_plot(args: argparse.Namespace) -> int:
@@ -254,6 +293,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="what moves the robots: pushpull's simulator, or the Robotarium's library rps",
     )
     run.add_argument("--show", action="store_true", help="show the Robotarium's figure")
+    run.add_argument(
+        "--vectors",
+        type=_robots,
+        metavar="ROBOTS",
+        help="whose behaviour vectors to record with --out/--animate: all (default), none, "
+        "or robot numbers like 0,3",
+    )
     run.add_argument("--animate", metavar="FILE", help="watch the run: FILE.gif, .mp4 or .html")
     _watch_options(run)
     run.set_defaults(func=cmd_run)

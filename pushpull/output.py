@@ -95,12 +95,20 @@ def trajectories_png(team: Team, result: RunResult, trial: int = 0) -> bytes:
 
 
 def write_run(out: Path, summary: dict[str, Any], team: Team, result: RunResult) -> list[Path]:
-    """Write summary.json, trace.csv and trajectories.png into `out`."""
+    """Write summary.json, trace.csv and trajectories.png into `out`, and vectors.npz when the
+    run recorded its behaviours' vectors."""
+    from pushpull.vectors import FILE, Vectors
+
     files = {
         "summary.json": (json.dumps(summary, indent=2) + "\n").encode(),
         "trace.csv": trace_csv(team, result),
         "trajectories.png": trajectories_png(team, result),
     }
+    vectors = Vectors.from_run(team, result)
+    if vectors is not None:
+        files[FILE] = vectors.to_bytes()
+    else:  # a vectors.npz left from an earlier run in this folder would not match the trace
+        (out / FILE).unlink(missing_ok=True)
     written = []
     for name, data in files.items():
         write_atomic(out / name, data)

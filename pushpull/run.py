@@ -66,11 +66,13 @@ def simulate(
     team: Team | None = None,
     on_step=None,
     target: Target | None = None,
+    vectors: list[int] | None = None,
 ) -> tuple[Team, RunResult]:
     """Run `trials` trials (a count, or the trial indices) of a scenario in one batch.
 
     `target` drives something other than the simulator (built for `team`, with one trial per
-    index: a hardware target takes trials=1).
+    index: a hardware target takes trials=1). `vectors` names robots whose behaviours' vectors
+    are recorded at every step (see pushpull/vectors.py).
     """
     team = team or compile_team(scenario)
     seed = scenario.spec.seed if seed is None else seed
@@ -79,7 +81,7 @@ def simulate(
         raise ValueError(f"the target runs {target.batch} trial(s) at once, not {len(indices)}")
     sim = target if target is not None else Simulator(scenario.spec, team.world, seed, indices)
     result = Runtime(team, sim, seed, indices).run(
-        steps or scenario.spec.steps, record=record, on_step=on_step
+        steps or scenario.spec.steps, record=record, on_step=on_step, vectors=vectors
     )
     return team, result
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,6 +66,10 @@ class RunResult:
     state_names: list[str]
     trace_pos: np.ndarray | None = None  # [T+1, B, N, 2]
     trace_state: np.ndarray | None = None  # [T+1, B, N]
+    # Filled only when vectors were asked for (layout: pushpull/vectors.py).
+    vector_agents: list[int] | None = None  # the R robots recorded
+    trace_terms: np.ndarray | None = None  # [T+1, B, R, K, 2] each term's weighted vector
+    trace_total: np.ndarray | None = None  # [T+1, B, R, 2] their sum
 
 
 class Runtime:
@@ -97,19 +101,28 @@ class Runtime:
         # stateless behaviour used by several assemblages of a role with the same parameters
         # (AvoidObstacle, Wander, ...) is one object here, computed once per step.
         self._terms = []
+        # For recording only: the column (see pushpull/vectors.py) of each of those terms.
+        self._columns: list[list[list[int]]] = []
+        column = 0
         for role in team.roles:
             same: dict[tuple, Behavior] = {}
-            terms = []
+            terms, columns = [], []
             for a in role.assemblages:
-                active = []
+                active, cols = [], []
                 for g, beh in zip(a.gains, a.behaviors, strict=True):
+                    column += 1
                     if not beh.contributes():
                         continue
                     if not beh.stateful:
                         beh = same.setdefault(_identity(beh), beh)
                     active.append((g, beh))
+                    cols.append(column - 1)
                 terms.append((active, [b for b in a.behaviors if b.stateful]))
+                columns.append(cols)
             self._terms.append(terms)
+            self._columns.append(columns)
+        self._n_columns = column
+        self._tap: np.ndarray | None = None  # [B, N, K, 2] this step's terms, when recording
 
     def _noise_at(self, step: int, n: int) -> np.ndarray:
         k = step % self._block
@@ -122,9 +135,20 @@ class Runtime:
         steps: int,
         record: bool = False,
         on_step: Callable[[int, np.ndarray], None] | None = None,
+        vectors: Sequence[int] | None = None,
     ) -> RunResult:
+        """Run up to `steps` steps; `record` keeps positions and states of every step.
+
+        `vectors`: robots (agent indices) whose behaviours' weighted vectors and their sum are
+        kept for every step (None: none, and no cost).
+        """
         team, world = self.team, self.team.world
         b, n = len(self.trials), world.n_agents
+        chosen = None if vectors is None else np.asarray(sorted(set(vectors)), dtype=np.int64)
+        if chosen is not None and len(chosen) and not 0 <= chosen[0] <= chosen[-1] < n:
+            raise ValueError(f"vectors: robots are numbered 0 to {n - 1}, not {chosen.tolist()}")
+        trace_terms, trace_total = [], []
+        self._tap = None if chosen is None else np.zeros((b, n, self._n_columns, 2))
         self.target.reset()
         for role in team.roles:
             for asm in role.assemblages:
@@ -177,6 +201,9 @@ class Runtime:
             if t == steps or not (everyone or _any(active)):
                 if record:
                     trace_state.append(state.astype(np.int16))
+                if chosen is not None:  # no motion at the last step
+                    trace_terms.append(np.zeros((b, len(chosen), self._n_columns, 2), np.float32))
+                    trace_total.append(np.zeros((b, len(chosen), 2), np.float32))
                 final_inside = inside
                 break
             # Stopped trials keep their last state, as they would if they had run alone.
@@ -192,7 +219,15 @@ class Runtime:
                 self._which = {}
             if record:
                 trace_state.append(state.astype(np.int16))
-            velocity = to_velocity(self._vectors(p, state), self.motion)
+            summed = self._vectors(p, state)
+            if chosen is not None:
+                keep = active[:, None, None]
+                trace_terms.append(
+                    np.where(keep[..., None], self._tap[:, chosen], 0.0).astype(np.float32)
+                )
+                trace_total.append(np.where(keep, summed[:, chosen], 0.0).astype(np.float32))
+                self._tap[:] = 0.0
+            velocity = to_velocity(summed, self.motion)
             self.target.act(velocity, active)
             if hist is None:
                 flat = (slot_base + state)[active].ravel()
@@ -202,6 +237,7 @@ class Runtime:
             if on_step is not None:
                 on_step(t, active)
         steps_run = np.where(active, t, steps_run)
+        self._tap = None
         return RunResult(
             seed=self.seed,
             trials=self.trials,
@@ -214,6 +250,9 @@ class Runtime:
             state_names=team.state_names,
             trace_pos=np.stack(trace_pos) if record else None,
             trace_state=np.stack(trace_state) if record else None,
+            vector_agents=None if chosen is None else chosen.tolist(),
+            trace_terms=None if chosen is None else np.stack(trace_terms),
+            trace_total=None if chosen is None else np.stack(trace_total),
         )
 
     def _transitions(self, p: Percepts, state: np.ndarray) -> np.ndarray:
@@ -239,6 +278,7 @@ class Runtime:
         """Each agent's active assemblage: the gain-weighted sum of its behaviours' vectors."""
         b, n = state.shape
         out = np.zeros((b, n, 2))
+        tap = self._tap
         for k, (role, terms) in enumerate(zip(self.team.roles, self._terms, strict=True)):
             sl = role.agents
             if sl.stop == sl.start:
@@ -260,11 +300,15 @@ class Runtime:
                         beh(p)
                     continue
                 total = np.zeros((b, sl.stop - sl.start, 2))
-                for gain, beh in active:
+                for j, (gain, beh) in enumerate(active):
                     vec = done.get(id(beh))
                     if vec is None:
                         vec = done[id(beh)] = beh(p)
-                    total += vec if gain == 1.0 else gain * vec
+                    weighted = vec if gain == 1.0 else gain * vec
+                    total += weighted
+                    if tap is not None:  # recording: keep the term where this assemblage runs
+                        w = weighted if used is None else np.where(used[..., None], weighted, 0)
+                        tap[:, sl, self._columns[k][i][j]] = w
                 if used is None:
                     out[:, sl] = total
                 else:

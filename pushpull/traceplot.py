@@ -18,6 +18,8 @@ import numpy as np
 from pushpull.errors import Problem, SpecError
 from pushpull.output import format_from_suffix, write_atomic
 from pushpull.style import Style, default_style
+from pushpull.vectors import FILE as VECTORS_FILE
+from pushpull.vectors import Vectors
 
 HEADER = ["step", "agent", "role", "x", "y", "state"]
 FIGURE_FORMATS = ("png", "svg", "pdf")
@@ -31,13 +33,15 @@ class Trace:
     """One trial, step by step: `pos[t, i]` and `state[t, i]` (an index into the role's states).
 
     `world` is the `world` block of summary.json: bounds, regions, obstacles, roles (as
-    [start, stop] agent ranges) and each role's state names.
+    [start, stop] agent ranges) and each role's state names. `vectors`, when the run recorded
+    them, holds each behaviour's weighted vector for some robots (see pushpull/vectors.py).
     """
 
     world: dict[str, Any]
     pos: np.ndarray  # [T, N, 2]
     state: np.ndarray  # [T, N] int
     title: str = ""
+    vectors: Vectors | None = None
 
     @property
     def n_steps(self) -> int:
@@ -91,6 +95,7 @@ class Trace:
             pos=np.asarray(result.trace_pos[:, trial], dtype=float),
             state=np.asarray(result.trace_state[:, trial], dtype=np.int64) - offset,
             title=f"{spec.name}: seed {result.seed}, trial {result.trials[trial]}",
+            vectors=Vectors.from_run(team, result, trial),
         )
 
     @classmethod
@@ -122,7 +127,30 @@ class Trace:
         title = summary.get("scenario", "")
         if "seed" in summary:
             title += f": seed {summary['seed']}, trial {summary.get('trial', 0)}"
-        return cls(world=world, pos=pos, state=state, title=title)
+        vectors_path = csv_path.parent / VECTORS_FILE
+        vectors = None
+        if vectors_path.is_file():
+            vectors = Vectors.load(vectors_path, pos.shape[0], pos.shape[1])
+            _check_vectors(vectors, world, vectors_path)
+        return cls(world=world, pos=pos, state=state, title=title, vectors=vectors)
+
+
+def _check_vectors(v: Vectors, world: dict[str, Any], path: Path) -> None:
+    """The vectors must describe the trace's team: its roles and every state of each."""
+    for role, names in world["states"].items():
+        a, b = world["roles"][role]
+        if b > a and set(v.assemblages.get(role, {})) != set(names):
+            raise SpecError(
+                [
+                    Problem(
+                        str(path),
+                        0,
+                        0,
+                        f"the vectors describe other states for role {role} than the trace; "
+                        "write the run again with 'pushpull mission run --out DIR'",
+                    )
+                ]
+            )
 
 
 def _read_summary(path: Path) -> dict[str, Any]:

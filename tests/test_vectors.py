@@ -1,0 +1,163 @@
+"""Recording each behaviour's weighted vector: the run is unchanged, the numbers are the model's."""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pushpull.cli import main
+from pushpull.output import write_run
+from pushpull.run import scenario_with_mission, simulate, summarize
+from pushpull.runtime import to_velocity
+from pushpull.traceplot import Trace
+from pushpull.vectors import Vectors, parse_robots
+
+ROOT = Path(__file__).resolve().parent.parent
+MARK = ROOT / "missions" / "mark.yaml"
+
+
+@functools.cache
+def default_run(vectors: tuple[int, ...] | None = None):
+    scenario = scenario_with_mission(MARK, None)
+    return simulate(scenario, record=True, vectors=None if vectors is None else list(vectors))
+
+
+def test_recording_vectors_leaves_the_run_unchanged():
+    _, plain = default_run()
+    team, rec = default_run(tuple(range(6)))
+    assert plain.trace_terms is None and plain.vector_agents is None
+    assert np.array_equal(plain.trace_pos, rec.trace_pos)
+    assert np.array_equal(plain.trace_state, rec.trace_state)
+    assert np.array_equal(plain.steps_run, rec.steps_run)
+    t = rec.trace_pos.shape[0]
+    k = sum(len(a.behaviors) for r in team.roles for a in r.assemblages)
+    assert rec.trace_terms.shape == (t, 1, 6, k, 2)
+    assert rec.trace_total.shape == (t, 1, 6, 2)
+
+
+def test_the_terms_sum_to_the_vector_that_moved_the_robot():
+    team, result = default_run(tuple(range(6)))
+    v = Vectors.from_run(team, result)
+    assert np.allclose(v.values.sum(axis=2), v.total, atol=1e-5)
+    pos = result.trace_pos[:, 0].astype(float)
+    moved = pos[1:] - pos[:-1]
+    want = to_velocity(v.total[:-1], team.scenario.spec.motion)
+    # Away from the arena's edges (where the simulator clamps) the displacement is the sum's.
+    xmin, ymin, xmax, ymax = team.world.bounds
+    inner = (
+        (pos[1:, :, 0] > xmin)
+        & (pos[1:, :, 0] < xmax)
+        & (pos[1:, :, 1] > ymin)
+        & (pos[1:, :, 1] < ymax)
+    )
+    assert inner.mean() > 0.9
+    assert np.allclose(moved[inner], want[inner], atol=1e-4)
+    assert np.all(v.total[-1] == 0)  # no motion after the last step
+
+
+def test_only_the_running_assemblage_has_vectors_and_follow_shill_is_the_papers():
+    team, result = default_run(tuple(range(6)))
+    v = Vectors.from_run(team, result)
+    names = [t.name for t in v.terms]
+    follow = names.index("mark.FollowShill.FollowShill")
+    pusher = names.index("mark.FollowShill.Repel(pusher)")
+    wander = names.index("mark.AnchoredWander.Wander")
+    states = team.roles[0].state_names
+    pos = result.trace_pos[:, 0].astype(float)
+    shill, push = team.world.roles["shill"].start, team.world.roles["pusher"].start
+    checked = 0
+    for m in range(team.world.roles["mark"].stop):
+        st = result.trace_state[:-1, 0, m]
+        in_follow = st == states.index("FollowShill")
+        assert in_follow.any()
+        # A term of the state not running is zero; the running one's wander is never zero.
+        assert np.all(v.values[:-1][in_follow, m, wander] == 0)
+        assert np.all(v.values[:-1][~in_follow, m, follow] == 0)
+        # FollowShill (Appendix I): d / R_S toward the shill within R_S = 10 m, else zero.
+        rel = pos[:-1, shill] - pos[:-1, m]
+        d = np.hypot(rel[:, 0], rel[:, 1])
+        want = np.where((d <= 10.0)[:, None], rel / 10.0, 0.0)
+        assert np.allclose(v.values[:-1][in_follow, m, follow], want[in_follow], atol=1e-4)
+        # Repel(pusher): (R - d) / R away from the pusher within R = 10 m.
+        rel = pos[:-1, m] - pos[:-1, push]
+        d = np.hypot(rel[:, 0], rel[:, 1])
+        unit = rel / np.where(d > 0, d, 1.0)[:, None]
+        want = np.where((d <= 10.0)[:, None], unit * ((10.0 - d) / 10.0)[:, None], 0.0)
+        assert np.allclose(v.values[:-1][in_follow, m, pusher], want[in_follow], atol=1e-4)
+        checked += int(in_follow.sum())
+    assert checked > 1000
+
+
+def test_chosen_robots_only(tmp_path):
+    team, result = default_run((1, 4))
+    assert result.vector_agents == [1, 4]
+    v = Vectors.from_run(team, result)
+    _, everyone = default_run(tuple(range(6)))
+    assert np.array_equal(v.values, everyone.trace_terms[:, 0, [1, 4]].astype(float))
+
+
+def test_the_run_folder_keeps_the_vectors_and_the_trace_reads_them(tmp_path):
+    team, result = default_run(tuple(range(6)))
+    write_run(tmp_path, summarize(team, result), team, result)
+    trace = Trace.load(tmp_path)
+    assert trace.vectors is not None
+    assert np.allclose(trace.vectors.values, result.trace_terms[:, 0], atol=0)
+    assert trace.vectors.columns("mark", "FollowShill") == [
+        k for k, t in enumerate(trace.vectors.terms) if t.assemblage == "FollowShill"
+    ]
+    assert [trace.vectors.terms[k].label for k in trace.vectors.columns("mark", "FollowShill")] == [
+        "FollowShill",
+        "Repel(pusher)",
+        "AvoidObstacle",
+        "Repel(robots)",
+        "Wander",
+    ]
+    # A run written again without vectors leaves no stale vectors.npz behind.
+    _, plain = default_run()
+    write_run(tmp_path, summarize(team, plain), team, plain)
+    assert not (tmp_path / "vectors.npz").exists()
+    assert Trace.load(tmp_path).vectors is None
+
+
+def test_a_broken_vectors_file_is_a_located_error(tmp_path, capsys):
+    team, result = default_run(tuple(range(6)))
+    write_run(tmp_path, summarize(team, result), team, result)
+    (tmp_path / "vectors.npz").write_bytes(b"not a zip")
+    code = main(["trace", "plot", str(tmp_path), "-o", str(tmp_path / "f.png")])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert f"{tmp_path / 'vectors.npz'}" in err and "not a vectors file" in err
+    assert "Traceback" not in err
+    assert not (tmp_path / "f.png").exists()
+    # A file from another run (other steps) is refused too.
+    _, short = simulate(scenario_with_mission(MARK, None), steps=20, record=True, vectors=[0])
+    (tmp_path / "vectors.npz").write_bytes(Vectors.from_run(team, short).to_bytes())
+    assert main(["trace", "plot", str(tmp_path), "-o", str(tmp_path / "f.png")]) == 2
+    assert "values has shape" in capsys.readouterr().err
+
+
+def test_parse_robots():
+    assert parse_robots("all") is None
+    assert parse_robots("none") == []
+    assert parse_robots("3, 1,3") == [1, 3]
+    with pytest.raises(ValueError, match="robot numbers"):
+        parse_robots("1-3")
+
+
+def test_mission_run_records_vectors_by_default_and_checks_the_robots(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["mission", "run", str(MARK), "--steps", "30", "--out", str(out), "--quiet"]) == 0
+    assert "vectors.npz" in capsys.readouterr().out
+    assert Trace.load(out).vectors.agents.tolist() == list(range(6))
+    args = ["mission", "run", str(MARK), "--steps", "30", "--out", str(out), "--quiet"]
+    assert main([*args, "--vectors", "2"]) == 0
+    assert Trace.load(out).vectors.agents.tolist() == [2]
+    assert main([*args, "--vectors", "none"]) == 0
+    assert Trace.load(out).vectors is None
+    assert main([*args, "--vectors", "6"]) == 2
+    assert "no robot 6 in this team (robots are numbered 0 to 5)" in capsys.readouterr().err
+    assert main(["mission", "run", str(MARK), "--steps", "5", "--vectors", "1"]) == 2
+    assert "add --out DIR or --animate FILE" in capsys.readouterr().err
