@@ -59,6 +59,12 @@ class Team:
     measure_region: Region
     scenario: Scenario
     placements: dict[str, dict] = field(default_factory=dict)
+    draws: int = 0  # uniform numbers per robot per step that random triggers need
+
+    def triggers(self) -> list[Trigger]:
+        """Every compiled trigger expression: each transition's, then `stop_when`'s."""
+        out = [t.trigger for role in self.roles for t in role.transitions]
+        return out if self.stop_when is None else [*out, self.stop_when]
 
 
 def _attributes(scenario: Scenario, roles: dict[str, slice], n: int) -> dict[str, np.ndarray]:
@@ -176,7 +182,7 @@ def compile_team(scenario: Scenario, registry: Registry | None = None) -> Team:
         stop = compile_trigger(scenario.stop_when, world, slice(0, n), table, registry, problems)
     if problems:
         raise SpecError(problems)
-    return Team(
+    team = Team(
         world=world,
         roles=compiled,
         state_names=names,
@@ -186,3 +192,10 @@ def compile_team(scenario: Scenario, registry: Registry | None = None) -> Team:
         measure_region=world.regions[spec.measure.region],
         scenario=scenario,
     )
+    # Each random trigger gets its own columns of the step's uniform numbers.
+    for expr in team.triggers():
+        for trig in expr.leaves() if isinstance(expr, Combined) else [expr]:
+            if trig.draws:
+                trig.first_draw = team.draws
+                team.draws += trig.draws
+    return team

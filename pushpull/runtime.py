@@ -10,7 +10,7 @@ import numpy as np
 from pushpull.behaviors.base import Behavior
 from pushpull.compile import Team
 from pushpull.neighbors import choose
-from pushpull.seeding import NOISE, trial_rng
+from pushpull.seeding import NOISE, TRIGGERS, trial_rng
 from pushpull.spec import Motion
 from pushpull.target import Target
 from pushpull.world import Percepts
@@ -93,6 +93,9 @@ class Runtime:
         self.motion = team.scenario.spec.motion
         self._rngs = [trial_rng(seed, t, NOISE) for t in self.trials]
         self._noise = np.empty(0)
+        # Random triggers draw from a stream of their own, so that they change no other number.
+        self._draw_rngs = [trial_rng(seed, t, TRIGGERS) for t in self.trials] if team.draws else []
+        self._uniform = np.empty(0)
         self._which: dict[int, tuple] = {}
         # Steps of noise drawn at once: fewer for big teams, so the block stays a few MiB.
         per_step = 2 * max(1, team.world.n_agents) * max(1, len(self.trials))
@@ -130,6 +133,16 @@ class Runtime:
             self._noise = np.stack([g.random((self._block, n, 2)) for g in self._rngs], axis=1)
         return self._noise[k]
 
+    def _uniform_at(self, step: int, n: int) -> np.ndarray | None:
+        """[B, N, K] uniform numbers for the team's random triggers at this step (None if none)."""
+        if not self._draw_rngs:
+            return None
+        k = step % self._block
+        if k == 0:
+            shape = (self._block, n, self.team.draws)
+            self._uniform = np.stack([g.random(shape) for g in self._draw_rngs], axis=1)
+        return self._uniform[k]
+
     def run(
         self,
         steps: int,
@@ -154,6 +167,8 @@ class Runtime:
             for asm in role.assemblages:
                 for beh in asm.behaviors:
                     beh.reset(b)
+        for trig in team.triggers():
+            trig.reset(b)
         state = np.zeros((b, n), dtype=np.int64)
         for role in team.roles:
             state[:, role.agents] = role.initial
@@ -189,6 +204,7 @@ class Runtime:
                 noise=self._noise_at(t, n),
                 step=t,
                 method=self.neighbors,
+                uniform=self._uniform_at(t, n),
             )
             if team.stop_when is not None:
                 done = np.logical_and.reduce(team.stop_when(p), axis=1) & active
@@ -268,6 +284,8 @@ class Runtime:
             for tr in role.transitions:
                 at = (cur == tr.source) & ~moved
                 if not _any(at):
+                    if tr.trigger.stateful:  # keeps its history current
+                        tr.trigger(p)
                     continue
                 fire = at & tr.trigger(p)
                 out[fire] = tr.target

@@ -41,7 +41,21 @@ from pushpull.behaviors import (
     Wander,
 )
 from pushpull.registry import contract_problems
-from pushpull.triggers import After, AllInRegion, InRegion, RoleAbsent, RoleState, StateTable, Urged
+from pushpull.triggers import (
+    After,
+    AllInRegion,
+    Chance,
+    CountInRegion,
+    Far,
+    InRegion,
+    MovedLess,
+    Near,
+    NearObstacle,
+    RoleAbsent,
+    RoleState,
+    StateTable,
+    Urged,
+)
 from pushpull.world import Percepts, Region, World
 
 #: Example parameters of the built-ins (the paper's values, Appendix II), used when a class
@@ -63,7 +77,19 @@ BUILTIN_EXAMPLES: dict[type, list[dict[str, Any]]] = {
     After: [{"steps": 50}],
     InRegion: [{"region": "goal"}],
     AllInRegion: [{"role": "mark", "region": "goal"}],
+    Near: [{"role": "shill", "range": 15.0}, {"role": "mark", "range": 5.0, "count": 2}],
+    Far: [{"role": "pusher", "range": 10.0}],
+    CountInRegion: [
+        {"role": "mark", "region": "goal", "at_least": 2},
+        {"role": "mark", "region": "start", "at_most": 1, "seen": True},
+    ],
+    NearObstacle: [{"range": 4.0}],
+    MovedLess: [{"distance": 1.0, "steps": 2}],
+    Chance: [{"p": 0.3}],
 }
+
+#: Uniform numbers per robot per step in the conformance percepts (for random triggers).
+CONFORMANCE_DRAWS = 4
 
 #: The states of each role in the conformance world (those of the paper's missions).
 CONFORMANCE_STATES: dict[str, list[str]] = {
@@ -156,6 +182,7 @@ def _scene(world: World, states: StateTable, rng: np.random.Generator, trial: in
         "time_in_state": rng.integers(0, 120, n),
         "urging": rng.random(n) < 0.5,
         "noise": rng.random((n, 2)),
+        "uniform": rng.random((n, CONFORMANCE_DRAWS)),
     }
 
 
@@ -177,12 +204,23 @@ def _percepts(
                 noise=stack["noise"],
                 step=step,
                 method=method,
+                uniform=stack["uniform"],
             )
         )
     return out
 
 
-_FIELDS = ("pos", "offset", "dist", "visible", "state", "time_in_state", "urging", "noise")
+_FIELDS = (
+    "pos",
+    "offset",
+    "dist",
+    "visible",
+    "state",
+    "time_in_state",
+    "urging",
+    "noise",
+    "uniform",
+)
 
 
 def _snapshot(p: Percepts) -> list[np.ndarray]:
@@ -342,8 +380,7 @@ def _check_example(
     out: list[str] = []
 
     def run(obj, percepts):
-        if kind == "behavior":
-            obj.reset(len(percepts[0].pos))
+        obj.reset(len(percepts[0].pos))
         return [obj(p) for p in percepts]
 
     first, ok = _call(make, f"binding it {label} to role '{role}'", out)
@@ -387,7 +424,6 @@ def _check_example(
         )
     if kind == "trigger":
         out.extend(f"{label}: {m}" for m in _trigger_text_problems(first, world))
-        return out
     redo, ok = _call(lambda: run(first, full), f"reset() and a second run {label}", out)
     if ok and not _same(outs, redo):
         out.append(f"{label}: after reset() it does not repeat its first run")
@@ -399,7 +435,7 @@ def _check_example(
             f"{label}: its output depends on earlier calls, but `stateful` is False; set "
             "stateful = True so that the runtime calls it every step"
         )
-    if ok and not inst.contributes() and any(np.any(o != 0) for o in outs):
+    if ok and kind == "behavior" and not inst.contributes() and any(np.any(o != 0) for o in outs):
         out.append(f"{label}: contributes() is False but it returned non-zero vectors")
     return out
 

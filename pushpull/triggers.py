@@ -7,32 +7,42 @@ from typing import ClassVar
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from pushpull.behaviors.base import BindError, NoParams
+from pushpull.behaviors.base import BindError, Bound, NoParams
 from pushpull.errors import did_you_mean
 from pushpull.world import Percepts, World
 
 
-class Trigger:
+class Trigger(Bound):
     """A condition on the percepts, evaluated for every agent of a role in every trial.
 
     Set in every subclass: `name`, `Params` (pydantic, `extra="forbid"`), `__call__`, and
-    `describe` (the short text drawn on FSA diagrams).
+    `describe` (the short text drawn on FSA diagrams; it must name every parameter that
+    changes what the trigger means, from `self.params` alone). Optionally `formula`, `watches`,
+    `stateful` with `reset`, and `draws`.
     """
 
     name: ClassVar[str]
     Params: ClassVar[type[BaseModel]] = NoParams
     formula: ClassVar[str] = ""
+    #: True when the output depends on earlier calls (a history of positions): the runtime then
+    #: calls the trigger every step, whether or not a robot is in its transition's source state.
+    stateful: ClassVar[bool] = False
+    #: Uniform random numbers in [0, 1) this trigger needs per robot per step. The runtime draws
+    #: them from each trial's own stream and hands them over as
+    #: `p.uniform[:, self.agents, self.first_draw : self.first_draw + self.draws]`.
+    draws: ClassVar[int] = 0
 
     def __init__(self, params: BaseModel, world: World, agents: slice, states: StateTable):
-        self.params = params
-        self.world = world
-        self.agents = agents
-        self.n = agents.stop - agents.start
+        super().__init__(params, world, agents)
         self.states = states
+        self.first_draw = 0  # set by the compiler when the team has several random triggers
 
     def __call__(self, p: Percepts) -> np.ndarray:
         """[B, n] bool."""
         raise NotImplementedError
+
+    def reset(self, batch: int) -> None:
+        """Forget any state kept from an earlier run (called before the first step)."""
 
     def describe(self) -> str:
         return self.name
@@ -62,14 +72,6 @@ class StateTable:
                 field, f"role '{role}' has no state '{state}'{did_you_mean(state, table)}"
             )
         return table[state]
-
-
-def _region(world: World, name: str, field: str):
-    if name not in world.regions:
-        raise BindError(
-            field, f"the scenario has no region '{name}'{did_you_mean(name, world.regions)}"
-        )
-    return world.regions[name]
 
 
 def _inside(pos: np.ndarray, region) -> np.ndarray:
@@ -134,7 +136,7 @@ class Urged(Trigger):
 
     def describe(self) -> str:
         thr = self.params.threshold_from or str(self.params.threshold)
-        return f"urged >= {thr}"
+        return f"urged >= {thr}{_within(self.params.range)}"
 
 
 class RoleStateParams(BaseModel):
@@ -167,7 +169,8 @@ class RoleState(Trigger):
         return self._broadcast(p, hit)
 
     def describe(self) -> str:
-        return f"{self.params.role}: {' | '.join(self.params.states)}"
+        many = f">= {self.params.count} " if self.params.count > 1 else ""
+        return f"{many}{self.params.role}: {' | '.join(self.params.states)}"
 
     def watches(self) -> list[tuple[str, str]]:
         return [(self.params.role, s) for s in self.params.states]
@@ -227,10 +230,10 @@ class InRegion(Trigger):
 
     def __init__(self, params, world, agents, states):
         super().__init__(params, world, agents, states)
-        self.region = _region(world, params.region, "region")
+        self.area = self.region(params.region, "region")
 
     def __call__(self, p: Percepts) -> np.ndarray:
-        return _inside(p.pos[:, self.agents], self.region)
+        return _inside(p.pos[:, self.agents], self.area)
 
     def describe(self) -> str:
         return f"in {self.params.region}"
@@ -251,21 +254,232 @@ class AllInRegion(Trigger):
 
     def __init__(self, params, world, agents, states):
         super().__init__(params, world, agents, states)
-        if params.role not in world.roles:
-            raise BindError(
-                "role",
-                f"the scenario has no role '{params.role}'{did_you_mean(params.role, world.roles)}",
-            )
-        self.group = world.roles[params.role]
-        self.region = _region(world, params.region, "region")
+        self.group = self.columns([params.role], "role")
+        self.area = self.region(params.region, "region")
 
     def __call__(self, p: Percepts) -> np.ndarray:
-        inside = _inside(p.pos[:, self.group], self.region)
+        inside = _inside(p.pos[:, self.group], self.area)
         hit = np.logical_and.reduce(inside, axis=1) & (inside.shape[1] > 0)
         return self._broadcast(p, hit)
 
     def describe(self) -> str:
         return f"every {self.params.role} in {self.params.region}"
+
+
+def _within(reach: float | None) -> str:
+    return "" if reach is None else f" within {reach:g} m"
+
+
+class NearParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    role: str = Field(description="the role of the robots that count")
+    range: float = Field(gt=0, allow_inf_nan=False, description="how close they must be (m)")
+    count: int = Field(default=1, ge=1, description="how many of them must be seen that close")
+
+
+def _seen_within(trig: Trigger, p: Percepts, cols, reach: float) -> np.ndarray:
+    """[B, n] int: robots of `cols` that each robot of `trig` sees within `reach`."""
+    near = p.pairs(trig.agents, cols, reach)
+    return near.count(near.visible & (near.dist <= reach))
+
+
+class Near(Trigger):
+    """At least `count` robots of `role` are in sight within `range` (the robot itself never counts)."""
+
+    name = "near"
+    Params = NearParams
+    formula = "#{j of role : j seen by i, |x_j - x_i| <= range} >= count"
+
+    def __init__(self, params, world, agents, states):
+        super().__init__(params, world, agents, states)
+        self.cols = self.columns([params.role], "role")
+
+    def __call__(self, p: Percepts) -> np.ndarray:
+        return _seen_within(self, p, self.cols, self.params.range) >= self.params.count
+
+    def describe(self) -> str:
+        return f">= {self.params.count} {self.params.role}{_within(self.params.range)}"
+
+
+class FarParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    role: str = Field(description="the role of the robots that must be absent")
+    range: float = Field(gt=0, allow_inf_nan=False, description="the radius kept clear (m)")
+
+
+class Far(Trigger):
+    """No robot of `role` is in sight within `range` (the negation of `near` with count 1)."""
+
+    name = "far"
+    Params = FarParams
+    formula = "#{j of role : j seen by i, |x_j - x_i| <= range} = 0"
+
+    def __init__(self, params, world, agents, states):
+        super().__init__(params, world, agents, states)
+        self.cols = self.columns([params.role], "role")
+
+    def __call__(self, p: Percepts) -> np.ndarray:
+        return _seen_within(self, p, self.cols, self.params.range) == 0
+
+    def describe(self) -> str:
+        return f"no {self.params.role}{_within(self.params.range)}"
+
+
+class CountInRegionParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    role: str = Field(description="the role whose robots are counted")
+    region: str = Field(description="the region they are counted in")
+    at_least: int | None = Field(default=None, ge=0, description="holds when the count is >= this")
+    at_most: int | None = Field(default=None, ge=0, description="holds when the count is <= this")
+    seen: bool = Field(
+        default=False,
+        description="count only the robots this robot sees (line of sight); all of them when false",
+    )
+
+    @model_validator(mode="after")
+    def _one_bound(self):
+        if (self.at_least is None) == (self.at_most is None):
+            raise ValueError("give exactly one of 'at_least' and 'at_most'")
+        return self
+
+
+class CountInRegion(Trigger):
+    """The number of robots of `role` inside `region` is at least `at_least` (or at most `at_most`).
+
+    Like `all_in_region`, it counts every robot of the role (a fact about the team, the same for
+    every robot), unless `seen: true`, when each robot counts only those it sees.
+    """
+
+    name = "count_in_region"
+    Params = CountInRegionParams
+    formula = "#{j of role : |x_j - centre| <= radius} >= at_least (or <= at_most)"
+
+    def __init__(self, params, world, agents, states):
+        super().__init__(params, world, agents, states)
+        self.cols = self.columns([params.role], "role")
+        self.area = self.region(params.region, "region")
+
+    def __call__(self, p: Percepts) -> np.ndarray:
+        inside = _inside(p.pos[:, self.cols], self.area)  # [B, m]
+        if self.params.seen:
+            pairs = p.pairs(self.agents, self.cols)
+            count = pairs.count(pairs.visible & pairs.columns(inside))
+        else:
+            count = self._broadcast(p, np.add.reduce(inside, axis=1))
+        if self.params.at_least is not None:
+            return count >= self.params.at_least
+        return count <= self.params.at_most
+
+    def describe(self) -> str:
+        prm = self.params
+        bound = f">= {prm.at_least}" if prm.at_least is not None else f"<= {prm.at_most}"
+        seen = " seen" if prm.seen else ""
+        return f"{bound}{seen} {prm.role} in {prm.region}"
+
+
+class NearObstacleParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    range: float = Field(
+        ge=0, allow_inf_nan=False, description="distance from the obstacle's surface (m)"
+    )
+
+
+class NearObstacle(Trigger):
+    """The robot's centre is within `range` of an obstacle's surface."""
+
+    name = "near_obstacle"
+    Params = NearObstacleParams
+    formula = "min over obstacles k of |x_i - c_k| - r_k <= range"
+
+    def __call__(self, p: Percepts) -> np.ndarray:
+        w = self.world
+        pos = p.pos[:, self.agents]
+        if not len(w.obstacle_radii):
+            return np.zeros(pos.shape[:2], dtype=bool)
+        rel = pos[:, :, None, :] - w.obstacle_centers  # [B, n, K, 2]
+        gap = np.sqrt(rel[..., 0] ** 2 + rel[..., 1] ** 2) - w.obstacle_radii
+        return np.logical_or.reduce(gap <= self.params.range, axis=2)
+
+    def describe(self) -> str:
+        return f"obstacle{_within(self.params.range)}"
+
+
+class MovedLessParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    distance: float = Field(gt=0, allow_inf_nan=False, description="the least displacement (m)")
+    steps: int = Field(ge=1, description="over this many steps")
+
+
+class MovedLess(Trigger):
+    """Stuck: the robot moved less than `distance` over its last `steps` steps in this state.
+
+    It holds only once the robot has spent `steps` steps in its current state, so entering a
+    state never counts the time before it.
+    """
+
+    name = "moved_less"
+    Params = MovedLessParams
+    formula = "time in state >= steps and |x_i(t) - x_i(t - steps)| < distance"
+    stateful = True
+
+    def __init__(self, params, world, agents, states):
+        super().__init__(params, world, agents, states)
+        self.reset(0)
+
+    def reset(self, batch: int) -> None:
+        self._ring = None  # positions of the last `steps` steps, by step % steps
+        self._at = np.full(self.params.steps, -1)  # the step each slot holds
+        self._last = -1
+
+    def __call__(self, p: Percepts) -> np.ndarray:
+        k = self.params.steps
+        pos = p.pos[:, self.agents]
+        ring = self._ring
+        if ring is None or ring.shape[1:] != pos.shape or p.step < self._last:
+            ring = self._ring = np.zeros((k, *pos.shape))
+            self._at = np.full(k, -1)
+            self._last = -1
+        slot = p.step % k
+        if self._at[slot] == p.step - k:
+            old = ring[slot].copy()
+        else:  # no position from exactly `steps` steps ago
+            old = np.full(pos.shape, np.inf)
+        if p.step != self._last:
+            ring[slot] = pos
+            self._at[slot] = p.step
+            self._last = p.step
+        d = pos - old
+        moved = np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)
+        return (p.time_in_state[:, self.agents] >= k) & (moved < self.params.distance)
+
+    def describe(self) -> str:
+        return f"moved < {self.params.distance:g} m in {self.params.steps} steps"
+
+
+class ChanceParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    p: float = Field(ge=0, le=1, allow_inf_nan=False, description="probability per step")
+
+
+class Chance(Trigger):
+    """Holds with probability `p` at each step, for each robot on its own.
+
+    The numbers come from each trial's own random stream for triggers (not the wander noise),
+    so adding a `chance` trigger changes no other random number of a trial.
+    """
+
+    name = "chance"
+    Params = ChanceParams
+    formula = "u_i(t) < p, u uniform on [0, 1) from the trial's trigger stream"
+    draws = 1
+
+    def __call__(self, p: Percepts) -> np.ndarray:
+        if p.uniform is None:
+            raise ValueError("the percepts carry no uniform numbers for 'chance' triggers")
+        return p.uniform[:, self.agents, self.first_draw] < self.params.p
+
+    def describe(self) -> str:
+        return f"chance {self.params.p:g} per step"
 
 
 class Combined(Trigger):
@@ -277,6 +491,15 @@ class Combined(Trigger):
         self.op = op
         self.children = children
         self.n = n
+        self.stateful = any(c.stateful for c in children)
+
+    def reset(self, batch: int) -> None:
+        for c in self.children:
+            c.reset(batch)
+
+    def leaves(self) -> list[Trigger]:
+        """The registered triggers this expression combines, depth first."""
+        return [x for c in self.children for x in (c.leaves() if isinstance(c, Combined) else [c])]
 
     def __call__(self, p: Percepts) -> np.ndarray:
         values = [c(p) for c in self.children]
@@ -299,4 +522,17 @@ class Combined(Trigger):
 
 
 COMBINATORS = ("any_of", "all_of", "not")
-BUILTIN_TRIGGERS = [Urged, RoleState, RoleAbsent, After, InRegion, AllInRegion]
+BUILTIN_TRIGGERS = [
+    Urged,
+    RoleState,
+    RoleAbsent,
+    After,
+    InRegion,
+    AllInRegion,
+    Near,
+    Far,
+    CountInRegion,
+    NearObstacle,
+    MovedLess,
+    Chance,
+]

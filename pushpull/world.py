@@ -74,6 +74,7 @@ class Percepts:
         noise: np.ndarray | None = None,  # [B, N, 2] uniform [0, 1), the agents' own stream
         world: World | None = None,
         method: str = "dense",
+        uniform: np.ndarray | None = None,  # [B, N, K] uniform [0, 1) for random triggers
     ):
         if world is None:
             raise TypeError("Percepts needs the world")
@@ -87,6 +88,7 @@ class Percepts:
         self.time_in_state = zeros if time_in_state is None else time_in_state
         self.urging = np.zeros((b, n), dtype=bool) if urging is None else urging
         self.noise = np.zeros((b, n, 2)) if noise is None else noise
+        self.uniform = uniform
         self.world = world
         self.method = method
         centers, radii = world.obstacle_centers, world.obstacle_radii
@@ -104,6 +106,7 @@ class Percepts:
         noise: np.ndarray | None = None,
         step: int = 0,
         method: str | None = None,
+        uniform: np.ndarray | None = None,
     ) -> Percepts:
         """Percepts of robots at `pos` [B, N, 2]; `method` None picks one by team size."""
         pos = np.asarray(pos, dtype=float)
@@ -116,6 +119,7 @@ class Percepts:
             noise=noise,
             world=world,
             method=choose(pos.shape[1], pos.shape[0]) if method is None else method,
+            uniform=uniform,
         )
 
     def pairs(

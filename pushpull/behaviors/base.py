@@ -27,21 +27,13 @@ class NoParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
 
-class Behavior:
-    """A motor schema: maps percepts to one motion vector per agent.
+class Bound:
+    """What behaviours and triggers share: their parameters, the world, their robots' slice,
+    and the helpers that bind names the parameters give to the scenario's roles and regions.
 
-    Set in every subclass: `name` (how missions refer to it), `Params` (a pydantic model with
-    `extra="forbid"`) and `__call__`. Optionally `formula` (shown in the docs and CLI) and
-    `reset` (for behaviours that keep state across steps, such as a persistent wander).
-    The assemblage applies the gain, sums and clips; a behaviour only returns its vectors.
+    The helpers raise `BindError(field, message)` for a name the scenario lacks, so that the
+    problem is reported at that parameter's line in the user's file.
     """
-
-    name: ClassVar[str]
-    Params: ClassVar[type[BaseModel]] = NoParams
-    formula: ClassVar[str] = ""
-    #: True for behaviours that keep state between steps; the runtime then calls them every
-    #: step, even when no agent runs their assemblage, so that their state stays current.
-    stateful: bool = False
 
     def __init__(self, params: BaseModel, world: World, agents: slice):
         self.params = params
@@ -49,19 +41,8 @@ class Behavior:
         self.agents = agents
         self.n = agents.stop - agents.start
 
-    def reset(self, batch: int) -> None:
-        """Forget any state kept from an earlier run (called before the first step)."""
-
-    def contributes(self) -> bool:
-        """False when this behaviour can only ever return zeros in this world (then skipped)."""
-        return True
-
-    def __call__(self, p: Percepts) -> np.ndarray:
-        """[B, n, 2] float motion vectors for this behaviour's agents."""
-        raise NotImplementedError
-
-    # Helpers shared by subclasses.
     def roles_mask(self, roles: list[str] | None, field: str = "roles") -> np.ndarray:
+        """Boolean [N] mask of the robots of `roles` (every robot when None)."""
         unknown = [r for r in roles or [] if r not in self.world.roles]
         if unknown:
             name = unknown[0]
@@ -81,12 +62,41 @@ class Behavior:
         return idx
 
     def region(self, name: str, field: str) -> Region:
+        """The scenario's region `name` (the parameter `field` gave it)."""
         if name not in self.world.regions:
             raise BindError(
                 field,
                 f"the scenario has no region '{name}'{did_you_mean(name, self.world.regions)}",
             )
         return self.world.regions[name]
+
+
+class Behavior(Bound):
+    """A motor schema: maps percepts to one motion vector per agent.
+
+    Set in every subclass: `name` (how missions refer to it), `Params` (a pydantic model with
+    `extra="forbid"`) and `__call__`. Optionally `formula` (shown in the docs and CLI) and
+    `reset` (for behaviours that keep state across steps, such as a persistent wander).
+    The assemblage applies the gain, sums and clips; a behaviour only returns its vectors.
+    """
+
+    name: ClassVar[str]
+    Params: ClassVar[type[BaseModel]] = NoParams
+    formula: ClassVar[str] = ""
+    #: True for behaviours that keep state between steps; the runtime then calls them every
+    #: step, even when no agent runs their assemblage, so that their state stays current.
+    stateful: bool = False
+
+    def reset(self, batch: int) -> None:
+        """Forget any state kept from an earlier run (called before the first step)."""
+
+    def contributes(self) -> bool:
+        """False when this behaviour can only ever return zeros in this world (then skipped)."""
+        return True
+
+    def __call__(self, p: Percepts) -> np.ndarray:
+        """[B, n, 2] float motion vectors for this behaviour's agents."""
+        raise NotImplementedError
 
 
 def unit(vec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
