@@ -440,10 +440,9 @@ class MovedLess(Trigger):
             self._at = np.full(k, -1)
             self._last = -1
         slot = p.step % k
-        if self._at[slot] == p.step - k:
-            old = ring[slot].copy()
-        else:  # no position from exactly `steps` steps ago
-            old = np.full(pos.shape, np.inf)
+        # Inf where no position from exactly `steps` steps ago is kept: then it cannot hold.
+        fresh = self._at[slot] == p.step - k
+        old = ring[slot].copy() if fresh else np.full(pos.shape, np.inf)
         if p.step != self._last:
             ring[slot] = pos
             self._at[slot] = p.step
