@@ -25,9 +25,15 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
     bad = 0
     seen: set = set()
+    scenario = getattr(args, "scenario", None)
     for f in args.files:
         try:
-            if args.kind == "mission":
+            if args.kind == "mission" and scenario:
+                from pushpull.run import scenario_with_mission
+
+                # Flown in the scenario: every region, role and attribute it names is checked.
+                compile_team(scenario_with_mission(Path(f), Path(scenario)))
+            elif args.kind == "mission":
                 load_mission(f)
             else:
                 compile_team(load_scenario(f))  # binding checks every name a scenario uses
@@ -109,6 +115,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             team=team,
             target=target,
             vectors=vectors,
+            stop=not args.no_stop,
         )
     summary = summarize(
         team, result, mission=str(args.mission), role=_role_of(scenario, args.mission)
@@ -270,6 +277,13 @@ def _validate_parser(sub, kind: str, help: str) -> None:
     val = sub.add_parser("validate", help=help)
     val.add_argument("files", nargs="+")
     val.add_argument("-q", "--quiet", action="store_true", help="print only problems")
+    if kind == "mission":
+        val.add_argument(
+            "--scenario",
+            metavar="FILE",
+            help="also check each mission flying its role in this scenario: the regions, "
+            "roles, states and attributes its triggers and behaviours name",
+        )
     val.set_defaults(func=cmd_validate, kind=kind)
 
 
@@ -284,6 +298,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--scenario", help="scenario file (default: scenarios/default.yaml)")
     run.add_argument("--seed", type=whole_number(0), help="random seed (default: the scenario's)")
     run.add_argument("--steps", type=whole_number(1), help="step limit (default: the scenario's)")
+    run.add_argument(
+        "--no-stop",
+        action="store_true",
+        help="run the full step limit, whatever the scenario's stop_when says",
+    )
     run.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     run.add_argument("--out", help="folder for summary.json, trace.csv and trajectories.png")
     run.add_argument(

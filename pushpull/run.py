@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -12,26 +13,33 @@ from pushpull.runtime import RunResult, Runtime
 from pushpull.sim import Simulator
 from pushpull.spec import Scenario, load_mission, load_scenario
 from pushpull.target import Target
+from pushpull.yamlio import display_path
 
 
-def default_scenario_for(mission_file: Path) -> Path:
-    """The scenario a mission runs in when none is named: scenarios/default.yaml of its project."""
-    candidates = [
-        mission_file.resolve().parent.parent / "scenarios" / "default.yaml",
-        Path.cwd() / "scenarios" / "default.yaml",
-    ]
+def default_scenario_for(mission_file: Path, at: tuple[int, int] = (1, 1)) -> Path:
+    """The scenario a mission runs in when none is named: scenarios/default.yaml of its project.
+
+    When there is none, the error is located at `at` (line, column) of the mission file.
+    """
+    candidates = list(
+        dict.fromkeys(
+            [
+                mission_file.resolve().parent.parent / "scenarios" / "default.yaml",
+                Path.cwd().resolve() / "scenarios" / "default.yaml",
+            ]
+        )
+    )
     for c in candidates:
         if c.is_file():
             return c
+    looked = " or ".join(display_path(c) for c in candidates)
     raise SpecError(
         [
             Problem(
-                str(mission_file),
-                0,
-                0,
-                "no default scenario found (looked for "
-                + " and ".join(str(c) for c in candidates)
-                + "); name one with --scenario FILE",
+                display_path(mission_file),
+                *at,
+                f"no scenario to fly this mission in: there is no {looked}; "
+                "name one with --scenario FILE",
             )
         ]
     )
@@ -42,7 +50,9 @@ def scenario_with_mission(
 ) -> Scenario:
     """Load the scenario with `mission_file` flying its role in place of the scenario's own."""
     mission = load_mission(mission_file, registry)
-    scenario_file = scenario_file or default_scenario_for(mission_file)
+    scenario_file = scenario_file or default_scenario_for(
+        mission_file, mission.doc.where(("role",))
+    )
     scenario = load_scenario(scenario_file, registry)
     if mission.role not in scenario.spec.team:
         roles = ", ".join(scenario.spec.team)
@@ -67,14 +77,18 @@ def simulate(
     on_step=None,
     target: Target | None = None,
     vectors: list[int] | None = None,
+    stop: bool = True,
 ) -> tuple[Team, RunResult]:
     """Run `trials` trials (a count, or the trial indices) of a scenario in one batch.
 
     `target` drives something other than the simulator (built for `team`, with one trial per
     index: a hardware target takes trials=1). `vectors` names robots whose behaviours' vectors
-    are recorded at every step (see pushpull/vectors.py).
+    are recorded at every step (see pushpull/vectors.py). `stop=False` runs the full step
+    limit whatever the scenario's `stop_when` says.
     """
     team = team or compile_team(scenario)
+    if not stop:
+        team = dataclasses.replace(team, stop_when=None)
     seed = scenario.spec.seed if seed is None else seed
     indices = list(range(trials)) if isinstance(trials, int) else list(trials)
     if target is not None and target.batch != len(indices):

@@ -258,3 +258,44 @@ def test_bad_run_options_are_refused_before_the_run(project, capsys, args, messa
     err = capsys.readouterr().err
     assert code == 2
     assert message in err and "Traceback" not in err
+
+
+def test_validate_against_a_scenario_checks_what_the_mission_names(project, capsys):
+    """A region the scenario lacks passes a mission check alone, but not with --scenario."""
+    (project / "missions/sentry.yaml").write_text(
+        GOOD_MARK.replace("{urged: {threshold_from: threshold}}", "{in_region: {region: goall}}")
+    )
+    assert validate(capsys, project / "missions/sentry.yaml") == (0, [])
+    code = main(["mission", "validate", "-q", "--scenario", "scenarios/default.yaml",
+                 "missions/sentry.yaml", "missions/shill.yaml"])  # fmt: skip
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert lines == [
+        "missions/sentry.yaml:13:32: error: the scenario has no region 'goall' "
+        "(did you mean 'goal'?)"
+    ]
+
+
+def test_no_default_scenario_is_a_located_error_naming_each_path_once(project, capsys):
+    shutil.rmtree(project / "scenarios")
+    assert main(["mission", "run", "missions/mark.yaml"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("missions/mark.yaml:2:7: error: no scenario to fly this mission in")
+    assert err.count("scenarios/default.yaml") == 1, err
+    assert "--scenario FILE" in err and "Traceback" not in err
+
+
+def test_no_stop_runs_the_full_step_limit(project, capsys):
+    import json
+
+    (project / "scenarios/default.yaml").write_text(
+        (project / "scenarios/default.yaml")
+        .read_text()
+        .replace("stop_when: {all_in_region: {role: mark, region: goal}}",
+                 "stop_when: {after: {steps: 0}}")  # fmt: skip
+    )
+    args = ["mission", "run", "missions/mark.yaml", "--steps", "30", "--json", "--quiet"]
+    assert main(args) == 0
+    assert json.loads(capsys.readouterr().out)["steps"] == 0
+    assert main([*args, "--no-stop"]) == 0
+    assert json.loads(capsys.readouterr().out)["steps"] == 30
