@@ -266,8 +266,17 @@ def test_validate_against_a_scenario_checks_what_the_mission_names(project, caps
         GOOD_MARK.replace("{urged: {threshold_from: threshold}}", "{in_region: {region: goall}}")
     )
     assert validate(capsys, project / "missions/sentry.yaml") == (0, [])
-    code = main(["mission", "validate", "-q", "--scenario", "scenarios/default.yaml",
-                 "missions/sentry.yaml", "missions/shill.yaml"])  # fmt: skip
+    code = main(
+        [
+            "mission",
+            "validate",
+            "-q",
+            "--scenario",
+            "scenarios/default.yaml",
+            "missions/sentry.yaml",
+            "missions/shill.yaml",
+        ]
+    )
     lines = capsys.readouterr().err.strip().splitlines()
     assert code == 2
     assert lines == [
@@ -291,8 +300,10 @@ def test_no_stop_runs_the_full_step_limit(project, capsys):
     (project / "scenarios/default.yaml").write_text(
         (project / "scenarios/default.yaml")
         .read_text()
-        .replace("stop_when: {all_in_region: {role: mark, region: goal}}",
-                 "stop_when: {after: {steps: 0}}")  # fmt: skip
+        .replace(
+            "stop_when: {all_in_region: {role: mark, region: goal}}",
+            "stop_when: {after: {steps: 0}}",
+        )
     )
     args = ["mission", "run", "missions/mark.yaml", "--steps", "30", "--json", "--quiet"]
     assert main(args) == 0
