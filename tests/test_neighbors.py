@@ -68,8 +68,11 @@ def _scene(world, batch: int, seed: int):
 
 def _both(world, batch=3, seed=0):
     pos, urging, state, noise = _scene(world, batch, seed)
+    uniform = np.random.default_rng(seed).random((*pos.shape[:2], 1))
     return [
-        Percepts.sense(pos, world, state=state, urging=urging, noise=noise, method=m)
+        Percepts.sense(
+            pos, world, state=state, urging=urging, noise=noise, method=m, uniform=uniform
+        )
         for m in ("dense", "kdtree")
     ]
 
