@@ -7,16 +7,8 @@ import json
 import sys
 from pathlib import Path
 
+from pushpull.cliargs import print_problems, whole_number
 from pushpull.errors import SpecError
-
-
-def print_problems(exc: SpecError, seen: set | None = None) -> None:
-    """Print each problem once, in file and line order."""
-    seen = set() if seen is None else seen
-    for p in sorted(exc.problems, key=lambda p: (p.file, p.line, p.col)):
-        if p not in seen:
-            seen.add(p)
-            print(p, file=sys.stderr)
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -197,20 +189,6 @@ def cmd_trace_animate(args: argparse.Namespace) -> int:
     frames = _animate(Trace.load(args.trace), args.output, args, style)
     print(f"wrote {args.output} ({frames} frames)")
     return 0
-
-
-def whole_number(minimum: int):
-    """An argparse type: a whole number written in digits, at least `minimum`."""
-
-    def parse(text: str) -> int:
-        value = int(text) if text.isascii() and text.isdigit() else None
-        if value is None or value < minimum:
-            raise argparse.ArgumentTypeError(
-                f"must be a whole number of at least {minimum} (got '{text}')"
-            )
-        return value
-
-    return parse
 
 
 def _animate(trace, out: str, args: argparse.Namespace, style) -> int:

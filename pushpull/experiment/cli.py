@@ -8,7 +8,7 @@ import signal
 import sys
 from pathlib import Path
 
-from pushpull.cli import print_problems, whole_number
+from pushpull.cliargs import print_problems, whole_number
 from pushpull.errors import SpecError
 
 
