@@ -8,16 +8,25 @@ from __future__ import annotations
 import argparse
 import sys
 
-from pushpull.errors import SpecError
+from pushpull.errors import SpecError, clip
+
+#: The most problems printed for one error: past that, a count.
+MAX_PROBLEMS = 50
 
 
 def print_problems(exc: SpecError, seen: set | None = None) -> None:
-    """Print each problem once, in file and line order."""
+    """Print each problem once, in file and line order; past `MAX_PROBLEMS`, how many more."""
     seen = set() if seen is None else seen
-    for p in sorted(exc.problems, key=lambda p: (p.file, p.line, p.col)):
-        if p not in seen:
-            seen.add(p)
-            print(p, file=sys.stderr)
+    fresh = [
+        p
+        for p in sorted(set(exc.problems), key=lambda p: (p.file, p.line, p.col, p.message))
+        if p not in seen
+    ]
+    seen.update(fresh)
+    for p in fresh[:MAX_PROBLEMS]:
+        print(p, file=sys.stderr)
+    if len(fresh) > MAX_PROBLEMS:
+        print(f"pushpull: {len(fresh) - MAX_PROBLEMS} more problems not shown", file=sys.stderr)
 
 
 def whole_number(minimum: int):
@@ -27,7 +36,7 @@ def whole_number(minimum: int):
         value = int(text) if text.isascii() and text.isdigit() else None
         if value is None or value < minimum:
             raise argparse.ArgumentTypeError(
-                f"must be a whole number of at least {minimum} (got '{text}')"
+                f"must be a whole number of at least {minimum} (got '{clip(text, 40)}')"
             )
         return value
 

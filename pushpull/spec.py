@@ -19,7 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from pushpull.errors import Problem, SpecError, did_you_mean
 from pushpull.registry import Registry, default_registry
 from pushpull.triggers import COMBINATORS
-from pushpull.yamlio import Located, load_file
+from pushpull.yamlio import Located, load_document, required_fields
 
 _STRICT = ConfigDict(extra="forbid", strict=True, populate_by_name=True)
 
@@ -344,14 +344,6 @@ def _data_loc(data: Any, loc: tuple) -> tuple:
     return tuple(out)
 
 
-def _root_mapping(doc: Located, what: str, problems: list[Problem]) -> bool:
-    if not isinstance(doc.data, dict):
-        got = type(doc.data).__name__ if doc.data is not None else "nothing"
-        problems.append(doc.problem((), f"a {what} file must be a YAML mapping, not a {got}"))
-        return False
-    return True
-
-
 # --- parsing triggers and behaviours ---------------------------------------------------------
 def parse_trigger(data: Any, origin: Origin, registry: Registry, problems: list[Problem]):
     """A trigger expression ({name: params}, a bare name, or a combinator) -> TriggerNode."""
@@ -390,11 +382,9 @@ def load_assemblage(
     path: Path, registry: Registry, problems: list[Problem], overrides: DocHook | None = None
 ) -> Assemblage | None:
     try:
-        doc = load_file(path)
+        doc = load_document(path, "assemblage", required_fields(AssemblageSpec))
     except SpecError as exc:
         problems.extend(exc.problems)
-        return None
-    if not _root_mapping(doc, "assemblage", problems):
         return None
     if overrides is not None:
         doc = overrides(doc, "assemblage", problems)
@@ -535,9 +525,7 @@ def load_mission(
     registry = registry or default_registry()
     problems: list[Problem] = []
     path = Path(path)
-    doc = load_file(path)
-    if not _root_mapping(doc, "mission", problems):
-        raise SpecError(problems)
+    doc = load_document(path, "mission", required_fields(MissionSpec))
     if overrides is not None:
         doc = overrides(doc, "mission", problems)
     origin = Origin(doc, ())
@@ -593,9 +581,7 @@ def load_scenario(
     registry = registry or default_registry()
     path = Path(path)
     problems: list[Problem] = []
-    doc = load_file(path)
-    if not _root_mapping(doc, "scenario", problems):
-        raise SpecError(problems)
+    doc = load_document(path, "scenario", required_fields(ScenarioSpec))
     if overrides is not None:
         doc = overrides(doc, "scenario", problems)
     origin = Origin(doc, ())

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from pushpull.errors import Problem, SpecError, did_you_mean
-from pushpull.yamlio import Located, load_file
+from pushpull.yamlio import Located, load_document
 
 ANY_ROLE = "*"
 
@@ -171,7 +171,7 @@ def load_style(path: str | Path | None = None) -> Style:
     if path is None:
         return style
     problems: list[Problem] = []
-    user = _check(load_file(path), problems)
+    user = _check(load_document(path, "style", ("colors", "markers")), problems)
     if problems:
         raise SpecError(problems)
     colors = style.colors

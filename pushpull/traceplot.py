@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -17,6 +16,7 @@ import numpy as np
 
 from pushpull.errors import Problem, SpecError
 from pushpull.output import format_from_suffix, write_atomic
+from pushpull.reading import DATA_LIMIT, load_json, read_text
 from pushpull.style import Style, default_style
 from pushpull.vectors import FILE as VECTORS_FILE
 from pushpull.vectors import Vectors
@@ -154,14 +154,7 @@ def _check_vectors(v: Vectors, world: dict[str, Any], path: Path) -> None:
 
 
 def _read_summary(path: Path) -> dict[str, Any]:
-    try:
-        summary = json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise SpecError(
-            [Problem(str(path), exc.lineno, exc.colno, f"not JSON: {exc.msg}")]
-        ) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SpecError([Problem(str(path), 0, 0, f"cannot read the file: {exc}")]) from None
+    summary = load_json(path, what="summary.json")
     world = summary.get("world") if isinstance(summary, dict) else None
     need = ("bounds", "regions", "obstacles", "roles", "states")
     if not isinstance(world, dict) or any(k not in world for k in need):
@@ -181,16 +174,14 @@ def _read_summary(path: Path) -> dict[str, Any]:
 
 def _read_csv(path: Path, world: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
     name = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SpecError([Problem(name, 0, 0, f"cannot read the file: {exc}")]) from None
-    rows = csv.reader(io.StringIO(text))
-    header = next(rows, None)
-    if header != HEADER:
+    text = read_text(path, DATA_LIMIT, what="trace.csv")
+    if text.split("\n", 1)[0].strip() != ",".join(HEADER):
+        # Not quoted: a file that is not a trace may hold anything.
         raise SpecError(
-            [Problem(name, 1, 1, f"the header must be {','.join(HEADER)} (got {header})")]
+            [Problem(name, 1, 1, f"the header must be {','.join(HEADER)}: this is not a trace.csv")]
         )
+    rows = _csv_rows(text, name)
+    next(rows)
     roles = world["roles"]
     n = max((b for _, b in roles.values()), default=0)
     role_of = [""] * n
@@ -253,6 +244,19 @@ def _read_csv(path: Path, world: dict[str, Any]) -> tuple[np.ndarray, np.ndarray
     pos[t_arr, i_arr] = np.asarray(xy)
     state[t_arr, i_arr] = np.asarray(states)
     return pos, state
+
+
+def _csv_rows(text: str, name: str):
+    """The rows of a CSV text; a located SpecError for a line the csv module cannot split."""
+    reader = csv.reader(io.StringIO(text))
+    while True:
+        try:
+            row = next(reader)
+        except StopIteration:
+            return
+        except csv.Error as exc:
+            raise SpecError([Problem(name, reader.line_num, 1, f"not a CSV row: {exc}")]) from None
+        yield row
 
 
 def state_runs(states: np.ndarray) -> list[tuple[int, int]]:

@@ -6,7 +6,9 @@ tag outside the core schema (for example `!!python/object`) is refused, never co
 
 from __future__ import annotations
 
+import difflib
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,6 +22,7 @@ from yaml.resolver import BaseResolver
 from yaml.scanner import Scanner
 
 from pushpull.errors import Problem, SpecError
+from pushpull.reading import DOCUMENT_LIMIT, article, display_path, read_text
 
 Path_ = tuple[str | int, ...]
 
@@ -52,13 +55,50 @@ for _tag, _regex, _first in [
     _CoreResolver.add_implicit_resolver(_tag, re.compile(_regex), list(_first))
 
 
+#: The deepest nesting of mappings and lists read: far below Python's recursion limit, far
+#: above any real document's nesting (a mission's deepest trigger is a dozen levels).
+MAX_DEPTH = 64
+#: The longest mapping key, in characters: keys are field and role names.
+MAX_KEY = 200
+#: The longest string value, in characters (descriptions included).
+MAX_TEXT = 65_536
+#: The largest integer magnitude: a signed 64-bit one, enough for any count or seed.
+MAX_INT = 2**63 - 1
+
+
+def _too_deep(node_or_mark: Any, file: str) -> SpecError:
+    mark = getattr(node_or_mark, "start_mark", node_or_mark)
+    return SpecError(
+        [
+            Problem(
+                file,
+                mark.line + 1,
+                mark.column + 1,
+                f"the document nests too deeply (more than {MAX_DEPTH} levels of mappings and lists)",
+            )
+        ]
+    )
+
+
 class _Loader(Reader, Scanner, Parser, Composer, _CoreResolver):
-    def __init__(self, stream: str):
+    def __init__(self, stream: str, file: str):
         Reader.__init__(self, stream)
         Scanner.__init__(self)
         Parser.__init__(self)
         Composer.__init__(self)
         _CoreResolver.__init__(self)
+        self._file = file
+        self._depth = 0
+
+    def compose_node(self, parent, index):
+        # PyYAML composes recursively: bound the depth before Python's recursion limit does.
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise _too_deep(self.peek_event(), self._file)
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
 
 
 @dataclass
@@ -90,20 +130,35 @@ def _pos(node: Node) -> tuple[int, int]:
     return node.start_mark.line + 1, node.start_mark.column + 1
 
 
+class _Unreadable(Exception):
+    """A scalar that is valid YAML but beyond what a document may hold."""
+
+
 def _scalar(node: ScalarNode) -> Any:
     value = node.value
     if node.tag == _STR:
+        if len(value) > MAX_TEXT:
+            raise _Unreadable(
+                f"a text of {len(value):,} characters; values are at most {MAX_TEXT:,} characters"
+            )
         return value
     if node.tag == _NULL:
         return None
     if node.tag == _BOOL:
         return value.lower() == "true"
     if node.tag == _INT:
+        too_big = f"an integer too large (at most {MAX_INT:,} in size)"
+        if len(value) > 70:  # before int(): Python refuses to convert very long digit strings
+            raise _Unreadable(f"{too_big}: {len(value):,} digits")
         if value.startswith("0o"):
-            return int(value[2:], 8)
-        if value.startswith("0x"):
-            return int(value[2:], 16)
-        return int(value)
+            number = int(value[2:], 8)
+        elif value.startswith("0x"):
+            number = int(value[2:], 16)
+        else:
+            number = int(value)
+        if abs(number) > MAX_INT:
+            raise _Unreadable(too_big)
+        return number
     if node.tag == _FLOAT:
         low = value.lower()
         if low.endswith(".inf"):
@@ -118,9 +173,9 @@ _MAX_NODES = 200_000
 
 
 def _convert(node: Node, path: Path_, doc: Located, problems: list[Problem]) -> Any:
-    if len(path) > 100:
-        # Only a recursive alias (`&a [*a]`) or absurd nesting gets this deep.
-        raise SpecError([Problem(doc.file, *_pos(node), "the document nests too deeply")])
+    if len(path) > MAX_DEPTH:
+        # Only a recursive alias (`&a [*a]`) gets this deep: the composer bounds the rest.
+        raise _too_deep(node, doc.file)
     if len(doc.nodes) >= _MAX_NODES:
         # Aliases can expand a small file into an enormous tree ("billion laughs").
         raise SpecError(
@@ -134,7 +189,11 @@ def _convert(node: Node, path: Path_, doc: Located, problems: list[Problem]) -> 
         )
         return None
     if isinstance(node, ScalarNode):
-        return _scalar(node)
+        try:
+            return _scalar(node)
+        except _Unreadable as exc:
+            problems.append(Problem(doc.file, *_pos(node), str(exc)))
+            return None
     if isinstance(node, SequenceNode):
         return [_convert(item, (*path, i), doc, problems) for i, item in enumerate(node.value)]
     assert isinstance(node, MappingNode)
@@ -144,7 +203,22 @@ def _convert(node: Node, path: Path_, doc: Located, problems: list[Problem]) -> 
         if not isinstance(key_node, ScalarNode) or key_node.tag not in _ALLOWED:
             problems.append(Problem(doc.file, line, col, "a mapping key must be a plain name"))
             continue
-        key = key_node.value if key_node.tag == _STR else str(_scalar(key_node))
+        if len(key_node.value) > MAX_KEY:
+            problems.append(
+                Problem(
+                    doc.file,
+                    line,
+                    col,
+                    f"a key of {len(key_node.value):,} characters; keys are names of at most "
+                    f"{MAX_KEY} characters",
+                )
+            )
+            continue
+        try:
+            key = key_node.value if key_node.tag == _STR else str(_scalar(key_node))
+        except _Unreadable as exc:
+            problems.append(Problem(doc.file, line, col, str(exc)))
+            continue
         if key == "<<":
             problems.append(Problem(doc.file, line, col, "merge keys ('<<') are not supported"))
             continue
@@ -167,13 +241,12 @@ def load_text(text: str, file: str) -> Located:
     problems: list[Problem] = []
     loader = None
     try:
-        loader = _Loader(text)
+        loader = _Loader(text, file)
         node = loader.get_single_node()
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
-        what = " ".join(x for x in (exc.context, exc.problem) if x)
-        raise SpecError([Problem(file, line, col, f"invalid YAML: {what}")]) from None
+        raise SpecError([Problem(file, line, col, _yaml_message(exc, text))]) from None
     except yaml.YAMLError as exc:
         # The reader's errors (control characters, bad encoding) carry a position of their own.
         pos = getattr(exc, "position", None)
@@ -197,41 +270,35 @@ def load_text(text: str, file: str) -> Located:
     return doc
 
 
-def display_path(path: str | Path) -> str:
-    """How messages name a file: relative to the working directory when it lies below it."""
-    p = Path(path)
-    if p.is_absolute():
-        try:
-            return str(p.relative_to(Path.cwd()))
-        except ValueError:
-            return str(p)
-    return str(p)
+_NO_COLON = "could not find expected ':'"
+_NO_VALUE = "mapping values are not allowed here"
 
 
-def load_file(path: str | Path) -> Located:
-    """Read and parse one YAML file; every failure is a located `SpecError`."""
-    name = display_path(path)
-    try:
-        raw = Path(path).read_bytes()
-    except FileNotFoundError:
-        raise SpecError([Problem(name, 0, 0, "no such file")]) from None
-    except IsADirectoryError:
-        raise SpecError([Problem(name, 0, 0, "is a directory, not a YAML file")]) from None
-    except OSError as exc:
-        raise SpecError([Problem(name, 0, 0, f"cannot read the file: {exc.strerror}")]) from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        before = raw[: exc.start]
-        line = before.count(b"\n") + 1
-        col = exc.start - (before.rfind(b"\n") + 1) + 1
-        raise SpecError(
-            [Problem(name, line, col, "the file is not UTF-8 text (is it a binary file?)")]
-        ) from None
-    if "\x00" in text:
-        line = text[: text.index("\x00")].count("\n") + 1
-        raise SpecError([Problem(name, line, 1, "the file holds NUL bytes; it is not YAML text")])
-    return _parsed(text, name)
+def _yaml_message(exc: yaml.MarkedYAMLError, text: str) -> str:
+    """PyYAML's complaint, without the file's own text (the file may not be ours to quote)."""
+    mark = exc.problem_mark or exc.context_mark
+    if mark is not None and exc.problem in (_NO_COLON, _NO_VALUE):
+        # PyYAML gives up on a key longer than 1024 characters with a misleading complaint.
+        start = text.rfind("\n", 0, mark.index) + 1
+        end = text.find("\n", mark.index)
+        if (end if end >= 0 else len(text)) - start > 1024:
+            return (
+                f"a key longer than 1024 characters (line {mark.line + 1}); keys are names of at "
+                f"most {MAX_KEY} characters"
+            )
+    what = " ".join(x for x in (exc.context, exc.problem) if x)
+    # Keep quoted tokens (':', '<scalar>'), drop quoted text (alias names, characters).
+    what = re.sub(r"'(?!<)[^']{5,}'", "", what)
+    return f"invalid YAML: {' '.join(what.split())}"
+
+
+def load_file(path: str | Path, what: str = "YAML file") -> Located:
+    """Read and parse one YAML file; every failure is a located `SpecError`.
+
+    The file is read through `pushpull.reading` (regular files of bounded size only); `what`
+    names the kind of file expected in its messages ("mission file", ...).
+    """
+    return _parsed(read_text(path, DOCUMENT_LIMIT, what), display_path(path))
 
 
 _CACHE: dict[tuple[str, str], Located] = {}
@@ -260,3 +327,45 @@ def _copy(data: Any) -> Any:
     if isinstance(data, list):
         return [_copy(v) for v in data]
     return data
+
+
+def load_document(path: str | Path, kind: str, fields: Iterable[str]) -> Located:
+    """`load_file`, then refuse a file that is not a `kind` file, quoting nothing of it.
+
+    A `kind` file is a YAML mapping holding at least one of `fields` (its required fields),
+    or a near miss of one.
+    Any other file (a YAML list, a stray text, a file of someone else's that happens to parse
+    as a mapping) may hold anything, so the refusal names none of its keys or values.
+    """
+    doc = load_file(path, f"{kind} file")
+    fields = list(fields)
+    if not isinstance(doc.data, dict):
+        got = type(doc.data).__name__ if doc.data is not None else "nothing"
+        raise SpecError(
+            [doc.problem((), f"{article(kind)} file must be a YAML mapping, not a {got}")]
+        )
+    if fields and not any(_near(k, fields) for k in doc.data):
+        raise SpecError(
+            [
+                Problem(
+                    doc.file,
+                    1,
+                    1,
+                    f"not {article(kind)} file: {article(kind)} file is a YAML mapping with "
+                    + ", ".join(f"'{f}'" for f in fields),
+                )
+            ]
+        )
+    return doc
+
+
+def _near(key: str, fields: list[str]) -> bool:
+    """Whether `key` is one of `fields` or a near miss of one (a typo worth pointing out)."""
+    return key in fields or (
+        len(key) <= 40 and bool(difflib.get_close_matches(key, fields, n=1, cutoff=0.8))
+    )
+
+
+def required_fields(model: type) -> list[str]:
+    """The names under which a pydantic model's required fields are written."""
+    return [f.alias or n for n, f in model.model_fields.items() if f.is_required()]

@@ -203,7 +203,7 @@ def test_states_no_entry_names_get_distinct_colours():
         ("colors:\n  pusher: {Pause: 0.5}\n", 2, "grey level in quotes"),
         ("colours:\n  pusher: {Pause: red}\n", 1, "did you mean 'colors'"),
         ("markers: {mark: star}\n", 1, "not a marker shape"),
-        ("- red\n", 1, "must be a mapping"),
+        ("- red\n", 1, "must be a YAML mapping"),
     ],
 )
 def test_a_bad_style_file_is_a_located_error(write, text, line, needle):

@@ -184,7 +184,7 @@ def test_missing_files_and_folders(project, capsys):
     assert code == 2
     assert lines == [
         "missions/nope.yaml:0:0: error: no such file",
-        "missions:0:0: error: is a directory, not a YAML file",
+        "missions:0:0: error: is a folder, not a regular file; give a mission file",
     ]
 
 

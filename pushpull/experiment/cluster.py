@@ -24,6 +24,7 @@ from typing import Any
 
 from pushpull.experiment.runner import Plan, run_condition
 from pushpull.experiment.spec import Experiment, load_experiment
+from pushpull.reading import read_text
 
 #: Environment variable naming the scheduler when --scheduler is not given.
 ENV = "PUSHPULL_SCHEDULER"
@@ -43,9 +44,7 @@ def bundle(plan: Plan) -> Bundle:
     base = exp.file.resolve().parent
     files = [(base / rel).resolve() for rel in plan.manifest["inputs"]]
     root = Path(os.path.commonpath([str(f.parent) for f in files]))
-    texts = tuple(
-        (f.relative_to(root).as_posix(), f.read_text(encoding="utf-8")) for f in sorted(files)
-    )
+    texts = tuple((f.relative_to(root).as_posix(), read_text(f)) for f in sorted(files))
     return exp.file.resolve().relative_to(root).as_posix(), texts
 
 

@@ -25,6 +25,7 @@ from typing import Any
 from pydantic import BaseModel
 
 from pushpull.errors import Problem, did_you_mean
+from pushpull.reading import read_bytes
 from pushpull.registry import Registry, UnknownName
 from pushpull.spec import AssemblageSpec, MissionSpec, Origin, ScenarioSpec
 from pushpull.triggers import COMBINATORS
@@ -326,5 +327,5 @@ def fingerprint(files: list[str], relative_to: Path) -> dict[str, str]:
     out = {}
     for f in sorted({str(Path(f).resolve()) for f in files}):
         key = Path(os.path.relpath(f, relative_to.resolve())).as_posix()
-        out[key] = hashlib.sha256(Path(f).read_bytes()).hexdigest()
+        out[key] = hashlib.sha256(read_bytes(f)).hexdigest()
     return out

@@ -19,7 +19,7 @@ from pushpull.experiment.grid import Condition, Level, condition_seed, expand
 from pushpull.experiment.overrides import Setting, SettingsHook, parse_setting
 from pushpull.registry import Registry, default_registry
 from pushpull.spec import Origin, Scenario, load_scenario, validate
-from pushpull.yamlio import Located, load_file
+from pushpull.yamlio import Located, load_document, required_fields
 
 _STRICT = ConfigDict(extra="forbid", strict=True)
 
@@ -173,13 +173,8 @@ def load_experiment(path: str | Path) -> Experiment:
     The conditions' scenarios are loaded by `check_experiment` (and by each run).
     """
     path = Path(path)
-    doc = load_file(path)
+    doc = load_document(path, "experiment", required_fields(ExperimentSpec))
     problems: list[Problem] = []
-    if not isinstance(doc.data, dict):
-        got = type(doc.data).__name__ if doc.data is not None else "nothing"
-        raise SpecError(
-            [doc.problem((), f"an experiment file must be a YAML mapping, not a {got}")]
-        )
     spec = validate(ExperimentSpec, doc.data, Origin(doc, ()), problems)
     if spec is None:
         raise SpecError(problems)
