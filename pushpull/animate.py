@@ -83,7 +83,7 @@ def _ffmpeg(path: str) -> str:
                     path,
                     0,
                     0,
-                    "writing MP4 needs the imageio-ffmpeg package: pip install 'pushpull[animate]' "
+                    "writing MP4 needs the imageio-ffmpeg package: pip install 'pushpull-robotics[animate]' "
                     "(or write a .gif or .html instead)",
                 )
             ]

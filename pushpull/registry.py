@@ -23,6 +23,7 @@ from typing import Any
 
 from pydantic import BaseModel
 
+from pushpull import DISTRIBUTION
 from pushpull.errors import did_you_mean
 
 GROUPS = {"behavior": "pushpull.behaviors", "trigger": "pushpull.triggers"}
@@ -139,7 +140,7 @@ class Registry:
         return [e for kind in KINDS for _, e in sorted(self._table(kind).items())]
 
     def register(
-        self, kind: str, obj: Any, provider: str = "pushpull", version: str = "", source: str = ""
+        self, kind: str, obj: Any, provider: str = DISTRIBUTION, version: str = "", source: str = ""
     ) -> Entry:
         """Add one class; raise InvalidPlugin if it breaks the contract, NameClash if taken."""
         reasons = contract_problems(kind, obj)
@@ -173,7 +174,7 @@ class Registry:
             declared_by_pushpull: set[str] = set()
             for ep in sorted(eps.select(group=group), key=lambda e: (e.name, _dist(e)[0])):
                 provider, version = _dist(ep)
-                if provider == "pushpull":
+                if _normalized(provider) == _normalized(DISTRIBUTION):
                     declared_by_pushpull.add(ep.name)
                 elif _normalized(provider) in off:
                     self.disabled.append((kind, ep.name, provider))
@@ -188,7 +189,7 @@ class Registry:
             for obj in _builtins(kind):
                 if obj.name not in declared_by_pushpull:
                     ep = md.EntryPoint(obj.name, _source(obj), group)
-                    entry = self._load_one(kind, ep, "pushpull", _own_version(), lambda o=obj: o)
+                    entry = self._load_one(kind, ep, DISTRIBUTION, _own_version(), lambda o=obj: o)
                     if entry is not None:
                         offers.setdefault(obj.name, []).append(entry)
             table = self._table(kind)
@@ -258,7 +259,7 @@ def _source(obj: Any) -> str:
 
 def _own_version() -> str:
     try:
-        return md.version("pushpull")
+        return md.version(DISTRIBUTION)
     except md.PackageNotFoundError:
         return "(not installed)"
 

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pushpull import DISTRIBUTION
 from pushpull.behaviors import BUILTIN_BEHAVIORS
 from pushpull.cli import main
 from pushpull.errors import SpecError
@@ -120,15 +121,17 @@ def test_builtins_are_declared_as_entry_points_of_pushpull():
     for kind, classes in (("behavior", BUILTIN_BEHAVIORS), ("trigger", BUILTIN_TRIGGERS)):
         assert declared[kind] == {c.name: f"{c.__module__}:{c.__qualname__}" for c in classes}
     reg = default_registry()
-    version = md.version("pushpull")
+    version = md.version(DISTRIBUTION)
     installed = {
-        e.name for e in md.entry_points(group="pushpull.behaviors") if e.dist.name == "pushpull"
+        e.name for e in md.entry_points(group="pushpull.behaviors") if e.dist.name == DISTRIBUTION
     }
-    assert installed == {c.name for c in BUILTIN_BEHAVIORS}, "reinstall pushpull: pip install -e ."
+    assert installed == {c.name for c in BUILTIN_BEHAVIORS}, (
+        "reinstall pushpull: pip uninstall pushpull; pip install -e ."
+    )
     for cls in [*BUILTIN_BEHAVIORS, *BUILTIN_TRIGGERS]:
         kind = "behavior" if cls in BUILTIN_BEHAVIORS else "trigger"
         e = reg.get(kind, cls.name)
-        assert (e.obj, e.provider, e.version) == (cls, "pushpull", version)
+        assert (e.obj, e.provider, e.version) == (cls, DISTRIBUTION, version)
 
 
 def test_nothing_is_registered_by_importing():
@@ -187,7 +190,7 @@ def test_a_plugin_that_fails_to_import_is_reported_and_the_rest_still_work(
     # The CLI: the list still shows the others, names the failure on stderr, exits 1.
     assert main(["behaviors", "list"]) == 1
     out, err = capsys.readouterr()
-    assert re.search(r"^Repel\s+behavior\s+pushpull\s", out, flags=re.M)
+    assert re.search(r"^Repel\s+behavior\s+pushpull-robotics\s", out, flags=re.M)
     assert "broken-plugin 0.3" in err and "failed to import" in err
     assert main(["behaviors", "show", "Broken"]) == 2
     assert "not_a_real_module_xyz" in capsys.readouterr().err
@@ -335,7 +338,7 @@ def test_a_plugin_reusing_a_builtin_name_clashes_with_pushpull(fake_dist):
     reg = _loaded()
     assert "Repel" not in reg.behaviors
     message = str(reg.problems[0])
-    assert "copycat 0.1" in message and "pushpull " in message
+    assert "copycat 0.1" in message and f"{DISTRIBUTION} " in message
 
 
 def test_register_checks_the_contract_and_names_both_providers():
@@ -382,7 +385,7 @@ def test_behaviors_list_names_provider_and_version(capsys):
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].split() == ["NAME", "KIND", "PROVIDER", "VERSION"]
     rows = {ln.split()[0]: ln.split()[1:] for ln in lines[1:]}
-    assert rows["Repel"] == ["behavior", "pushpull", md.version("pushpull")]
+    assert rows["Repel"] == ["behavior", DISTRIBUTION, md.version(DISTRIBUTION)]
     assert rows["Cohesion"] == ["behavior", "pushpull-herding", md.version("pushpull-herding")]
     assert rows["group_split"][:2] == ["trigger", "pushpull-herding"]
     assert main(["behaviors", "list", "--json"]) == 0
@@ -396,7 +399,7 @@ def test_behaviors_list_names_provider_and_version(capsys):
 def test_behaviors_show_gives_parameters_docs_and_formula(capsys):
     assert main(["behaviors", "show", "Repel"]) == 0
     out = capsys.readouterr().out
-    assert out.startswith(f"Repel (behavior) from pushpull {md.version('pushpull')}")
+    assert out.startswith(f"Repel (behavior) from {DISTRIBUTION} {md.version(DISTRIBUTION)}")
     assert "formula: sum over seen robots j with d < R of (R - d) / R, away from j" in out
     assert re.search(r"sphere\s+float\s+required\s+> 0\s+R: radius of the repulsion sphere", out)
     assert re.search(r"roles\s+list\[str\] \| None\s+None\s+roles of the robots", out)
@@ -578,7 +581,7 @@ def test_without_installed_metadata_the_builtins_are_registered_from_the_package
     )
     assert reg.problems == []
     e = reg.get("behavior", "Repel")
-    assert (e.provider, e.source) == ("pushpull", "pushpull.behaviors.social:Repel")
+    assert (e.provider, e.source) == (DISTRIBUTION, "pushpull.behaviors.social:Repel")
 
 
 def test_an_entry_point_clashing_with_a_registered_class_unregisters_both(fake_dist):

@@ -497,7 +497,7 @@ def test_exported_script_runs_in_a_fresh_venv_with_only_rps(tmp_path):
         [str(py), "-m", "pip", "list", "--format=json"], capture_output=True, text=True, check=True
     ).stdout
     installed = {p["name"].lower() for p in json.loads(listed)}
-    assert not installed & {"pushpull", "pydantic", "pyyaml", "jinja2"}
+    assert not installed & {"pushpull", "pushpull-robotics", "pydantic", "pyyaml", "jinja2"}
     run = subprocess.run(
         [str(py), "main.py", "--headless"],
         cwd=tmp_path / "sub",

@@ -4,7 +4,7 @@ What travels to a worker is plain data: the text of every input file of the expe
 experiment file, its scenario, missions and assemblages, by path relative to their common
 folder), a condition's index, some trial indices, the condition's seed and the step limit. The
 worker writes the files into a temporary folder once, loads the experiment from there with its
-own pushpull, and runs the trials as one batch. A worker thus needs only `pip install pushpull`
+own pushpull, and runs the trials as one batch. A worker thus needs only `pip install pushpull-robotics`
 (with the `cluster` extra for Dask), not the experiment's files.
 
 A trial's row depends only on its condition's seed and its index (see pushpull/seeding.py), so
@@ -79,7 +79,7 @@ def connect(address: str, timeout: float = 10.0):
         from dask.distributed import Client
     except ImportError:
         raise ClusterError(
-            "running on a cluster needs Dask: pip install 'pushpull[cluster]'"
+            "running on a cluster needs Dask: pip install 'pushpull-robotics[cluster]'"
         ) from None
     try:
         return Client(address, timeout=timeout)

@@ -20,6 +20,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any, TextIO
 
+from pushpull import DISTRIBUTION
 from pushpull.errors import SpecError
 from pushpull.experiment.grid import Condition
 from pushpull.experiment.overrides import fingerprint
@@ -148,7 +149,7 @@ def make_plan(
     agents = [sum(rs.count for rs in sc.spec.team.values()) for sc, _ in checked]
     files = [str(exp.file)] + [f for _, hook in checked for f in hook.files]
     try:
-        version = metadata.version("pushpull")
+        version = metadata.version(DISTRIBUTION)
     except metadata.PackageNotFoundError:
         version = "unknown"
     manifest = {

@@ -23,7 +23,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 DISTRIBUTION = "robotarium-python-simulator"
-INSTALL = "pip install 'pushpull[robotarium]'  (or: pip install robotarium-python-simulator)"
+INSTALL = (
+    "pip install 'pushpull-robotics[robotarium]'  (or: pip install robotarium-python-simulator)"
+)
 
 
 class RpsMissing(ImportError):
