@@ -52,10 +52,25 @@ def test_installed_library_is_found_with_its_generation():
         assert lib.barrier_name == "create_single_integrator_barrier_certificate_with_boundary"
 
 
+class _Robotarium2x:
+    """The class constants of rps 2.1.0's ARobotarium (GTernal), as that library spells them."""
+
+    TIME_STEP = 0.033
+    MAX_LINEAR_VELOCITY = 0.2
+    ROBOT_DIAMETER = 0.11
+    WHEEL_RADIUS = 0.016
+    BASE_LENGTH = 0.11
+    COLLISION_DIAMETER = 0.135
+    COLLISION_OFFSET = 0.025
+    BOUNDARIES = np.array([-1.6, 1.6, -1.0, 1.0])
+    MAX_WHEEL_VELOCITY = MAX_LINEAR_VELOCITY / WHEEL_RADIUS
+    MAX_ANGULAR_VELOCITY = 2.0 * (WHEEL_RADIUS / ROBOT_DIAMETER) * MAX_WHEEL_VELOCITY
+
+
 def test_the_current_generation_is_told_apart(monkeypatch):
     calls = []
 
-    class Robotarium:
+    class Robotarium(_Robotarium2x):
         def debug(self):
             calls.append("debug")
 
@@ -79,7 +94,60 @@ def test_the_current_generation_is_told_apart(monkeypatch):
     lib.finish(Robotarium())
     assert calls == ["debug"]
     d = drive.Driver(lib, Limits(), (-1.6, -1.0, 1.6, 1.0))
-    assert d.stats.used["create_si_barrier_certificate_with_boundary"]["safety_radius"] == 0.17
+    assert d.stats.used["create_si_barrier_certificate_with_boundary"]["safety_radius"] == 0.2
+
+
+def test_uppercase_class_constants_are_read():
+    """2.x spells its limits as class constants: the wheel base is 0.11 m, not the 0.105 default."""
+    lim = Limits.of(_Robotarium2x())
+    assert (lim.base_length, lim.time_step, lim.max_wheel) == (0.11, 0.033, 12.5)
+    assert (lim.collision_offset, lim.collision_diameter) == (0.025, 0.135)
+    assert lim.boundaries == (-1.6, -1.0, 3.2, 2.0)
+    # a turn the 0.105 m base allows takes a wheel over 12.5 rad/s on the 0.11 m one
+    dxu = limit_unicycle(np.array([[0.15], [3.0]]), Limits(), margin=1.0)
+    assert np.abs(lim.wheels(dxu)).max() > lim.max_wheel
+    assert np.abs(lim.wheels(limit_unicycle(dxu, lim, margin=1.0))).max() <= 12.5 + 1e-9
+
+
+def test_a_library_without_a_limit_is_refused_by_name():
+    class Partial(_Robotarium2x):
+        BASE_LENGTH = None
+        BOUNDARIES = "everywhere"
+
+    with pytest.raises(RpsMissing, match=r"rps 9\.9.*BASE_LENGTH or base_length.*BOUNDARIES"):
+        Limits.of(Partial(), "rps 9.9 (2.x)")
+
+
+def test_collisions_follow_the_librarys_rule():
+    """Face to face 0.17 m apart: a collision for 1.x/2.x (points 0.025 m ahead within 0.135 m)."""
+    x = np.array([[0.0, 0.17], [0.0, 0.0], [0.0, np.pi]])
+    offset_rule, centre_rule = drive.DriveStats(), drive.DriveStats()
+    offset_rule.check_poses(x, Limits.of(_Robotarium2x()))
+    centre_rule.check_poses(x, Limits())
+    assert (offset_rule.collision, centre_rule.collision) == (1, 0)
+    assert offset_rule.closest == pytest.approx(0.12)
+    assert centre_rule.closest == pytest.approx(0.17)
+
+
+def test_a_barrier_that_warns_and_stops_is_counted(monkeypatch):
+    """2.x's barrier returns zeros with a warning where its QP fails, instead of raising."""
+    import warnings
+
+    def barrier(safety_radius=0.15, barrier_gain=100.0, magnitude_limit=0.2, boundary_points=None):
+        def certify(dxi, x):
+            warnings.warn("create_si_barrier_certificate_with_boundary: QP failed.", stacklevel=2)
+            return np.zeros_like(dxi)
+
+        return certify
+
+    lib = drive.Rps(
+        "2.x", "2.1.0", _Robotarium2x, barrier, "b", lambda **kw: lambda d, x: d, "debug"
+    )
+    d = drive.Driver(lib, Limits.of(_Robotarium2x()), (-1.6, -1.0, 1.6, 1.0))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the counted warning is not passed on
+        d.command(np.ones((2, 3)) * 0.1, np.zeros((3, 3)))
+    assert d.stats.barrier_failures == 1
 
 
 def test_missing_library_says_what_to_install(monkeypatch, capsys):
@@ -166,7 +234,38 @@ def test_variants_fit_the_robotarium_for_many_seeds(path):
     assert world.bounds == (-1.6, -1.0, 1.6, 1.0)
     assert scenario.spec.team["mark"].count == 3 and scenario.spec.team["pusher"].count == 1
     for seed in range(200):
-        check_start(scenario, world, start_poses(scenario, world, seed), Limits())
+        poses = start_poses(scenario, world, seed)
+        check_start(scenario, world, poses, Limits(), startup=drive.startup_spacing())
+
+
+def test_startup_spacing_is_that_of_rps_2():
+    """0.15 + 2 x 0.05 between look-ahead points, 2 x 0.05 for turning, 2 x 0.02 stopping error."""
+    assert drive.startup_spacing() == pytest.approx(0.39)
+
+    def wider(barrier_gain=100, safety_radius=0.2, projection_distance=0.05):
+        return None
+
+    assert drive.startup_spacing(wider) == pytest.approx(0.44)
+
+
+def test_starts_the_startup_phase_cannot_reach_are_refused_naming_the_robots(write):
+    """The layout of earlier releases (starts 0.25-0.3 m apart) hangs rps 2.x's start-up phase."""
+    data = yaml.safe_load(SCENARIO.read_text())
+    for role in data["team"].values():
+        role["mission"] = str(ROOT / "scenarios" / role["mission"])
+    data["assemblages"] = [str(ROOT / "scenarios" / a) for a in data["assemblages"]]
+    data["team"]["mark"]["placement"]["at"] = [[-1.05, 0.15], [-0.75, 0.2], [-0.8, -0.2]]
+    data["team"]["shill"]["placement"]["at"] = [[-1.05, -0.2]]
+    data["team"]["pusher"]["placement"]["at"] = [[-1.25, 0.0]]
+    sc = load_scenario(write("tight.yaml", yaml.safe_dump(data, sort_keys=False)))
+    world = compile_team(sc).world
+    poses = start_poses(sc, world, 1)
+    check_start(sc, world, poses, Limits())  # fine where the library places the robots itself
+    with pytest.raises(SpecError) as err:
+        check_start(sc, world, poses, Limits(), startup=drive.startup_spacing())
+    text = str(err.value)
+    assert "robots 0 (mark) and 4 (pusher)" in text and "robots 2 (mark) and 3 (shill)" in text
+    assert "0.39 m apart" in text and "tight.yaml:" in text
 
 
 def test_shill_counts_of_the_variants():
@@ -397,11 +496,17 @@ def test_controller_constants_are_pushpulls():
 # --- the exported submission ------------------------------------------------------------------
 ALLOWED = {
     "__future__",
+    "contextlib",
+    "io",
+    "json",
     "sys",
     "types",
     "importlib",
     "inspect",
     "dataclasses",
+    "math",
+    "random",
+    "warnings",
     "numpy",
     "matplotlib",
 }
@@ -445,38 +550,34 @@ def test_export_rejects_bad_options(tmp_path):
     assert out.returncode == 2 and "Traceback" not in out.stderr
 
 
-def test_exported_script_matches_the_target_in_process(tmp_path):
-    """The script's own loop, in this process's rps, ends as the pushpull target does."""
-    scenario = load_scenario(SCENARIO)
-    files = render(scenario, steps=150)
-    (tmp_path / "main.py").write_text(files["main.py"])
-    spec = importlib.util.spec_from_file_location("exported_main", tmp_path / "main.py")
+def _load_script(path: Path) -> dict:
+    spec = importlib.util.spec_from_file_location("exported_main", path)
     module = importlib.util.module_from_spec(spec)
     sys.modules["exported_main"] = module  # dataclasses look their module up
     try:
         spec.loader.exec_module(module)
     finally:
         del sys.modules["exported_main"]
-    ns = vars(module)
+    return vars(module)
+
+
+def test_exported_script_matches_the_target_in_process(tmp_path):
+    """The script's own experiment, in this process's rps, runs as the pushpull target does."""
+    from pushpull.traceplot import Trace
+
+    scenario = load_scenario(SCENARIO)
+    files = render(scenario, steps=150)
+    (tmp_path / "main.py").write_text(files["main.py"])
+    ns = _load_script(tmp_path / "main.py")
     team, target = robotarium_target(scenario)
     result = Runtime(team, target, scenario.spec.seed, [0]).run(150, record=True)
-    r = rps.Robotarium(
-        number_of_robots=5,
-        show_figure=False,
-        sim_in_real_time=False,
-        initial_conditions=ns["INITIAL_CONDITIONS"].copy(),
-    )
-    lib = ns["find_rps"]()
-    lim = ns["Limits"].of(r)
-    drv = ns["Driver"](lib, lim, tuple(ns["TEAM"]["bounds"]), 0.17, 100.0, 0.98)
-    ctl = ns["Controller"](ns["TEAM"])
-    x = np.array(r.get_poses())
-    for t in range(150):
-        assert np.allclose(x[:2].T, result.trace_pos[t, 0], atol=1e-6)
-        v = ctl.step(x[:2].T)
-        r.set_velocities(np.arange(5), drv.command(v.T / lim.time_step, x))
-        r.step()
-        x = np.array(r.get_poses())
+    _, _, record = ns["experiment"](headless=True)
+    poses = np.array(record["poses"])
+    assert poses.shape == (151, 5, 3)
+    assert np.array_equal(poses[:, :, :2].astype(np.float32), result.trace_pos[:, 0])
+    assert np.array_equal(np.array(record["states"]), Trace.from_run(team, result).state)
+    assert record["world"] == json.loads(json.dumps(Trace.from_run(team, result).world))
+    assert record["violations"] == target.report()["violations"]
 
 
 @pytest.mark.slow

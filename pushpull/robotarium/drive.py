@@ -6,7 +6,9 @@ exactly the code pushpull's `robotarium` target runs.
 
 The pipeline of one step, for velocities `dxi` [2, N] in m/s and poses `x` [3, N]:
 1. the library's single-integrator barrier certificate with the arena's boundary keeps the
-   robots apart (centres at least `safety_radius` apart) and inside the arena;
+   robots apart (centres at least `safety_radius` apart) and inside the arena; a failed QP
+   stops the robots for the step and is counted, whether the library raises (2020) or warns
+   and returns zeros (2.x);
 2. the library's si-to-uni mapping turns them into unicycle commands (v, w);
 3. `limit_unicycle` scales each robot's (v, w) down, keeping the ratio w / v and so the path's
    curvature, until its wheel speeds, |v| and |w| are within the robot's limits (times `margin`).
@@ -16,8 +18,11 @@ from __future__ import annotations
 
 import importlib
 import inspect
+import math
+import random
 import sys
 import types
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -26,6 +31,7 @@ DISTRIBUTION = "robotarium-python-simulator"
 INSTALL = (
     "pip install 'pushpull-robotics[robotarium]'  (or: pip install robotarium-python-simulator)"
 )
+INSTALL_CURRENT = "pip install git+https://github.com/robotarium/robotarium_python_simulator"
 
 
 class RpsMissing(ImportError):
@@ -37,8 +43,11 @@ class Rps:
     """The parts of the installed `rps` the driver uses, under one name whatever its generation.
 
     `generation` is "2020" for the release on PyPI (`call_at_scripts_end()`,
-    `create_single_integrator_barrier_certificate_with_boundary`) and "2.x" for the current
-    library (`debug()`, `create_si_barrier_certificate_with_boundary`).
+    `create_single_integrator_barrier_certificate_with_boundary`, collisions between centres),
+    "1.x" for the later code of that API (collisions between points ahead of the centres) and
+    "2.x" for the current library (`debug()`, `create_si_barrier_certificate_with_boundary`,
+    uppercase class constants). `startup` is the minimum distance between start positions
+    that the library's start-up phase can reach (None where it places the robots itself).
     """
 
     generation: str
@@ -48,6 +57,7 @@ class Rps:
     barrier_name: str
     si_to_uni_factory: object
     finish_name: str
+    startup: float | None = None
 
     def finish(self, robotarium) -> None:
         """The library's end-of-script check (it prints the collisions and limits it saw)."""
@@ -104,6 +114,13 @@ def find_rps() -> Rps:
             f"rps.utilities.transformations has no create_si_to_uni_dynamics; "
             f"install a known release with: {INSTALL}"
         )
+    if generation == "2020" and "collision_offset" in _source(cls):
+        generation = "1.x"
+    startup = None
+    if callable(getattr(cls, "initialize", None)):
+        startup = startup_spacing(getattr(barriers, "create_uni_barrier_certificate", None))
+    if generation == "2.x":  # its limits are class constants: refuse now, not mid-run
+        Limits.of(cls, f"rps {_version()} (2.x)")
     return Rps(
         generation=generation,
         version=_version(),
@@ -112,17 +129,83 @@ def find_rps() -> Rps:
         barrier_name=barrier_name,
         si_to_uni_factory=transformations.create_si_to_uni_dynamics,
         finish_name=finish_name,
+        startup=startup,
     )
 
 
-def make_robotarium(rps: Rps, **kwargs):
-    """`rps.Robotarium(**kwargs)`, showing the figure even with matplotlib >= 3.6 and the 2020 rps.
+def _source(cls) -> str:
+    """The source of the constructors of `cls` and its bases ("" where there is none)."""
+    parts = []
+    for c in cls.__mro__:
+        try:
+            parts.append(inspect.getsource(c.__init__))
+        except (TypeError, OSError):
+            continue
+    return "\n".join(parts)
+
+
+# The start-up phase of rps 2.x (`Robotarium.initialize`): robots drive from their chargers to
+# `initial_conditions` under `create_uni_barrier_certificate()`, which keeps points
+# `projection_distance` ahead of the robots `safety_radius + 2 * projection_distance` apart,
+# with a controller that stops `position_error - position_epsilon` from each start and then
+# turns on the spot to the start's heading. A turning robot sweeps its point around a circle of
+# radius `projection_distance`, so two robots can always finish only if their start positions
+# are that spacing plus twice the projection distance plus twice the stopping error apart.
+STARTUP_STOP_ERROR = 0.05 - 0.03  # initialize(): position_error=0.05, position_epsilon=0.03
+STARTUP_BARRIER = {"safety_radius": 0.15, "projection_distance": 0.05}  # rps 2.1.0 defaults
+
+
+def startup_spacing(factory=None) -> float:
+    """Metres between start positions that rps 2.x's start-up phase reaches whatever the headings.
+
+    The barrier's parameters are read from `factory` (the installed
+    `create_uni_barrier_certificate`) where it has them, else those of rps 2.1.0.
+    """
+    params = dict(STARTUP_BARRIER)
+    try:
+        for name, p in inspect.signature(factory).parameters.items():
+            if name in params and isinstance(p.default, (int, float)):
+                params[name] = float(p.default)
+    except (TypeError, ValueError):
+        pass
+    proj = params["projection_distance"]
+    return params["safety_radius"] + 2 * proj + 2 * proj + 2 * STARTUP_STOP_ERROR
+
+
+def make_robotarium(rps: Rps, seed: int | None = None, **kwargs):
+    """`rps.Robotarium(**kwargs)`, the same for the same `seed`, with a figure on every matplotlib.
+
+    rps 2.x draws the robots' chargers with `random` and breaks deadlocks of its start-up
+    phase with `numpy.random`: with `seed`, both are seeded for the construction (and put back
+    afterwards), so that a run and its exported script start alike.
 
     The 2020 release draws each robot with `RegularPolygon(xy, 4, radius, orientation)`, whose
     last two arguments matplotlib 3.6 made keyword-only, and moves it through `.center`. When
     that construction fails, it is retried once with a RegularPolygon taking them positionally
     and reading `.center` as its `xy`; any other failure is raised as it is.
     """
+    if seed is None:
+        return _make_robotarium(rps, **kwargs)
+    saved = random.getstate(), np.random.get_state()
+    random.seed(seed)
+    np.random.seed(seed)
+    try:
+        return _make_robotarium(rps, **kwargs)
+    finally:
+        random.setstate(saved[0])
+        np.random.set_state(saved[1])
+
+
+def startup_iterations(robotarium) -> int:
+    """The iterations a new Robotarium has run (rps 2.x's start-up phase; 0 for the others)."""
+    for name in ("_iteration", "_iterations"):
+        n = getattr(robotarium, name, None)
+        if isinstance(n, int) and not isinstance(n, bool):
+            return n
+    return 0
+
+
+def _make_robotarium(rps: Rps, **kwargs):
     try:
         import matplotlib.pyplot as plt
     except ImportError:  # pragma: no cover - rps needs matplotlib
@@ -157,6 +240,22 @@ def make_robotarium(rps: Rps, **kwargs):
             m.patches = mpatches
 
 
+def draw_regions(robotarium, regions: dict[str, dict]) -> None:
+    """Outline `regions` ({name: {center, radius}}) on the Robotarium's figure, if it has one.
+
+    2.x keeps its axes as `_axes_handle`, the 2020 library and 1.x as `axes`.
+    """
+    axes = getattr(robotarium, "_axes_handle", None) or getattr(robotarium, "axes", None)
+    if axes is None or not hasattr(axes, "add_patch"):
+        return
+    from matplotlib.patches import Circle
+
+    axes.set_aspect("equal")
+    for name, region in regions.items():
+        axes.add_patch(Circle(region["center"], region["radius"], fill=False, ls="--", ec="0.5"))
+        axes.annotate(name, region["center"], ha="center", va="center", color="0.4")
+
+
 def _call(factory, **kwargs):
     """Call a library factory with the keyword arguments its generation takes.
 
@@ -174,9 +273,37 @@ def _call(factory, **kwargs):
     return factory(**used), used
 
 
+# Each limit under its names: rps 2.x's class constant first, then the 2020 and 1.x attribute.
+LIMIT_NAMES = {
+    "time_step": ("TIME_STEP", "time_step"),
+    "wheel_radius": ("WHEEL_RADIUS", "wheel_radius"),
+    "base_length": ("BASE_LENGTH", "base_length"),
+    "max_linear": ("MAX_LINEAR_VELOCITY", "max_linear_velocity"),
+    "max_angular": ("MAX_ANGULAR_VELOCITY", "max_angular_velocity"),
+    "max_wheel": ("MAX_WHEEL_VELOCITY", "max_wheel_velocity"),
+    "robot_diameter": ("ROBOT_DIAMETER", "robot_diameter"),
+}
+# The collision rule, where a generation has one of its own (1.x and 2.x: points ahead).
+COLLISION_NAMES = {
+    "collision_offset": ("COLLISION_OFFSET", "collision_offset"),
+    "collision_diameter": ("COLLISION_DIAMETER", "collision_diameter"),
+}
+
+
+def _number(value, least: float) -> float | None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None  # np.float64 is a float; a tuple or array is not a limit
+    value = float(value)
+    return value if math.isfinite(value) and value >= least else None
+
+
 @dataclass(frozen=True)
 class Limits:
-    """The robots' physical limits, read from the Robotarium object (GRITSbot X defaults)."""
+    """The robots' physical limits and the library's rules, read from the Robotarium object.
+
+    The defaults are those of the 2020 library (GRITSbot X); `of` reads every value from the
+    installed library, whatever its spelling, and refuses where one is missing.
+    """
 
     time_step: float = 0.033  # s per iteration
     wheel_radius: float = 0.016  # m
@@ -184,29 +311,45 @@ class Limits:
     max_linear: float = 0.2  # m/s
     max_angular: float = 2 * (0.016 / 0.11) * (0.2 / 0.016)  # rad/s
     max_wheel: float = 0.2 / 0.016  # rad/s
-    robot_diameter: float = 0.11  # m; centres closer than this count as a collision
+    robot_diameter: float = 0.11  # m
+    # A collision: two points `collision_offset` ahead of the centres within
+    # `collision_diameter` (the 2020 library: the centres themselves within one diameter).
+    collision_offset: float = 0.0  # m
+    collision_diameter: float = 0.11  # m
     boundaries: tuple = (-1.6, -1.0, 3.2, 2.0)  # x, y of the lower-left corner, width, height
 
     @classmethod
-    def of(cls, robotarium) -> Limits:
-        """The limits a Robotarium object states; a value it lacks keeps the default."""
-        names = {
-            "time_step": "time_step",
-            "wheel_radius": "wheel_radius",
-            "base_length": "base_length",
-            "max_linear": "max_linear_velocity",
-            "max_angular": "max_angular_velocity",
-            "max_wheel": "max_wheel_velocity",
-            "robot_diameter": "robot_diameter",
-        }
-        values = {}
-        for key, attr in names.items():
-            got = getattr(robotarium, attr, None)
-            if isinstance(got, (int, float)) and got > 0:  # a tuple: runs on Python < 3.10
-                values[key] = float(got)
-        b = getattr(robotarium, "boundaries", None)
-        if b is not None and len(b) == 4:
-            values["boundaries"] = tuple(float(v) for v in b)
+    def of(cls, robotarium, library: str = "the installed rps") -> Limits:
+        """The limits a Robotarium object states (raises RpsMissing naming what it lacks)."""
+        values, missing = {}, []
+        for key, names in LIMIT_NAMES.items():
+            got = [_number(getattr(robotarium, n, None), 1e-12) for n in names]
+            got = [g for g in got if g is not None]
+            if got:
+                values[key] = got[0]
+            else:
+                missing.append(" or ".join(names))
+        rule = {}
+        for key, names in COLLISION_NAMES.items():
+            got = [_number(getattr(robotarium, n, None), 0.0) for n in names]
+            got = [g for g in got if g is not None]
+            if got:
+                rule[key] = got[0]
+        if len(rule) == 2:
+            values.update(rule)
+        elif "robot_diameter" in values:
+            values["collision_diameter"] = values["robot_diameter"]
+        bounds = _boundaries(robotarium)
+        if bounds is None:
+            missing.append("BOUNDARIES [xmin, xmax, ymin, ymax] or boundaries [x, y, w, h]")
+        else:
+            values["boundaries"] = bounds
+        if missing:
+            raise RpsMissing(
+                f"{library}: its Robotarium states no {'; no '.join(missing)}, so pushpull "
+                f"cannot keep its commands within the robots' limits; install a known release: "
+                f"{INSTALL_CURRENT}"
+            )
         return cls(**values)
 
     def wheels(self, dxu: np.ndarray) -> np.ndarray:
@@ -215,6 +358,22 @@ class Limits:
         return np.vstack(
             [(2 * dxu[0] - base * dxu[1]) / (2 * r), (2 * dxu[0] + base * dxu[1]) / (2 * r)]
         )
+
+
+def _boundaries(robotarium) -> tuple | None:
+    """(x, y, width, height) of the arena, from 2.x's BOUNDARIES or the older `boundaries`."""
+    for name, corners in (("BOUNDARIES", True), ("boundaries", False)):
+        b = getattr(robotarium, name, None)
+        try:
+            v = [float(e) for e in b]
+        except (TypeError, ValueError):
+            continue
+        if len(v) != 4 or not all(math.isfinite(e) for e in v):
+            continue
+        x, y, w, h = (v[0], v[2], v[1] - v[0], v[3] - v[2]) if corners else v
+        if w > 0 and h > 0:
+            return (x, y, w, h)
+    return None
 
 
 def limit_unicycle(dxu: np.ndarray, limits: Limits, margin: float = 0.98) -> np.ndarray:
@@ -238,13 +397,13 @@ class DriveStats:
 
     iterations: int = 0
     boundary: int = 0  # robot-iterations with a centre outside the Robotarium's boundaries
-    collision: int = 0  # pair-iterations with centres within one robot diameter
+    collision: int = 0  # pair-iterations breaking the library's collision rule (see Limits)
     actuator: int = 0  # iterations with a wheel speed over the limit
     barrier_failures: int = 0  # iterations the barrier QP failed (the robots were stopped)
     max_linear: float = 0.0  # largest |v| commanded (m/s)
     max_angular: float = 0.0  # largest |w| commanded (rad/s)
     max_wheel: float = 0.0  # largest |wheel speed| commanded (rad/s)
-    closest: float = float("inf")  # smallest distance between two robot centres (m)
+    closest: float = float("inf")  # smallest distance between two collision points (m)
     closest_wall: float = float("inf")  # smallest distance from a centre to the boundary (m)
     used: dict = field(default_factory=dict)  # the arguments given to the library's factories
 
@@ -258,10 +417,12 @@ class DriveStats:
         self.boundary += int((wall < 0).sum())
         n = x.shape[1]
         if n > 1:
-            d = np.hypot(px[:, None] - px[None, :], py[:, None] - py[None, :])
+            cx = px + limits.collision_offset * np.cos(x[2])
+            cy = py + limits.collision_offset * np.sin(x[2])
+            d = np.hypot(cx[:, None] - cx[None, :], cy[:, None] - cy[None, :])
             pair = d[np.triu_indices(n, 1)]
             self.closest = min(self.closest, float(pair.min()))
-            self.collision += int((pair <= limits.robot_diameter).sum())
+            self.collision += int((pair <= limits.collision_diameter).sum())
 
     def check_command(self, dxu: np.ndarray, limits: Limits) -> None:
         """Count an actuator violation of commands dxu [2, N] and keep the largest values."""
@@ -282,7 +443,7 @@ class Driver:
         rps: Rps,
         limits: Limits,
         arena: tuple,
-        safety_radius: float = 0.17,
+        safety_radius: float = 0.2,
         barrier_gain: float = 100.0,
         margin: float = 0.98,
     ):
@@ -311,11 +472,18 @@ class Driver:
         dxi = np.array(dxi, dtype=float)
         x = np.asarray(x, dtype=float)
         if dxi.shape[1] > 1:
-            try:
-                safe = np.asarray(self.barrier(dxi.copy(), x[:2].copy()), dtype=float)
-                ok = safe.shape == dxi.shape and np.isfinite(safe).all()
-            except (ValueError, ArithmeticError):
-                ok = False
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                try:
+                    safe = np.asarray(self.barrier(dxi.copy(), x[:2].copy()), dtype=float)
+                    ok = safe.shape == dxi.shape and np.isfinite(safe).all()
+                except (ValueError, ArithmeticError):
+                    ok = False
+            for w in caught:  # 2.x warns and returns zeros where its QP fails
+                if "QP failed" in str(w.message):
+                    ok = False
+                else:
+                    warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
             if not ok:
                 self.stats.barrier_failures += 1
                 safe = np.zeros_like(dxi)

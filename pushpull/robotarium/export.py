@@ -13,25 +13,27 @@ from pathlib import Path
 from typing import Any
 
 import jinja2
-import numpy as np
 
 from pushpull.behaviors import BUILTIN_BEHAVIORS
 from pushpull.compile import Team, compile_team
 from pushpull.errors import Problem, SpecError
 from pushpull.output import write_atomic
 from pushpull.robotarium import controller, drive
-from pushpull.robotarium.drive import Limits
+from pushpull.robotarium.drive import Limits, startup_spacing
 from pushpull.robotarium.target import (
     BARRIER_GAIN,
     SAFETY_RADIUS,
     WHEEL_MARGIN,
     check_start,
     start_poses,
+    startup_seed,
 )
+from pushpull.run import world_info
 from pushpull.spec import Scenario
 from pushpull.triggers import BUILTIN_TRIGGERS, Combined, Trigger
 
 TEMPLATES = Path(__file__).resolve().parent.parent / "templates" / "robotarium"
+DATA_FILE = "pushpull_run.json"  # what the exported script writes: declare it as a data file
 
 
 def _unsupported(team: Team, what: str, name: str, role: str, known: list[str]) -> SpecError:
@@ -151,7 +153,8 @@ def render(scenario: Scenario, seed: int | None = None, steps: int | None = None
     steps = spec.steps if steps is None else steps
     poses = start_poses(scenario, team.world, seed)
     limits = Limits()
-    check_start(scenario, team.world, poses, limits, SAFETY_RADIUS)
+    # The Robotarium runs rps 2.x, whose start-up phase must reach the starts.
+    check_start(scenario, team.world, poses, limits, SAFETY_RADIUS, startup_spacing())
     data = team_data(team, seed, steps)
     env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(TEMPLATES)),
@@ -169,7 +172,10 @@ def render(scenario: Scenario, seed: int | None = None, steps: int | None = None
         "team_line": team_line,
         "seconds": math.ceil(steps * limits.time_step),
         "team": pprint.pformat(data, width=99, sort_dicts=False),
-        "poses": pprint.pformat(np.round(poses, 6).tolist(), width=99),
+        "world": pprint.pformat(world_info(team), width=99, sort_dicts=False),
+        "data_file": DATA_FILE,
+        "poses": pprint.pformat(poses.tolist(), width=99),  # repr: every bit of each float
+        "startup_seed": startup_seed(seed),
         "safety_radius": SAFETY_RADIUS,
         "barrier_gain": BARRIER_GAIN,
         "wheel_margin": WHEEL_MARGIN,

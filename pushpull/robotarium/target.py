@@ -10,15 +10,33 @@ from typing import Any
 import numpy as np
 
 from pushpull.errors import SpecError
-from pushpull.robotarium.drive import Driver, Limits, Rps, find_rps, make_robotarium
+from pushpull.robotarium.drive import (
+    Driver,
+    Limits,
+    Rps,
+    draw_regions,
+    find_rps,
+    go_to,
+    make_robotarium,
+    startup_iterations,
+)
 from pushpull.seeding import PLACEMENT, trial_rng
 from pushpull.sim import place
 from pushpull.spec import Scenario
 from pushpull.world import World
 
-SAFETY_RADIUS = 0.17  # m between centres the barrier keeps (the 2020 library's default)
+# m between centres the barrier keeps: the collision points of 1.x and 2.x (0.025 m ahead of
+# the centres, a collision within 0.135 m) stay apart whatever the headings from
+# 0.135 + 2 * 0.025 = 0.185 m; 0.015 m more for what one step of a unicycle can lose.
+SAFETY_RADIUS = 0.2
 BARRIER_GAIN = 100.0  # the library's default
 WHEEL_MARGIN = 0.98  # commands stay within 98% of each limit
+STARTUP = 2  # the random stream seeding the library's start-up phase (PLACEMENT 0, NOISE 1)
+
+
+def startup_seed(seed: int, trial: int = 0) -> int:
+    """The seed given to `random` and `numpy.random` while the library starts a trial."""
+    return int(np.random.SeedSequence(seed, spawn_key=(trial, STARTUP)).generate_state(1)[0])
 
 
 def start_poses(scenario: Scenario, world: World, seed: int, trial: int = 0) -> np.ndarray:
@@ -35,8 +53,15 @@ def check_start(
     poses: np.ndarray,
     limits: Limits,
     safety_radius: float = SAFETY_RADIUS,
+    startup: float | None = None,
+    library: str = "rps 2.x",
 ) -> None:
-    """Raise a located SpecError unless the arena and the start poses suit the Robotarium."""
+    """Raise a located SpecError unless the arena and the start poses suit the Robotarium.
+
+    Robots start at least `safety_radius` apart and that far from the arena's edges, and,
+    where the library drives them to their starts itself (rps 2.x), `startup` metres apart
+    (`drive.startup_spacing`). Every pair too close is named.
+    """
     doc = scenario.doc
     bx, by, bw, bh = limits.boundaries
     xmin, ymin, xmax, ymax = world.bounds
@@ -56,34 +81,39 @@ def check_start(
     roles = {i: role for role, sl in world.roles.items() for i in range(sl.start, sl.stop)}
     x, y = poses[0], poses[1]
     wall = safety_radius / 2
+    problems = []
     for i in range(poses.shape[1]):
         if not (xmin + wall <= x[i] <= xmax - wall and ymin + wall <= y[i] <= ymax - wall):
-            raise SpecError(
-                [
-                    doc.problem(
-                        ("team", roles[i], "placement"),
-                        f"a {roles[i]} starts at ({x[i]:.3f}, {y[i]:.3f}), closer than "
-                        f"{wall:g} m to the arena's edge (the barrier's margin); "
-                        "move its 'at' point inward",
-                    )
-                ]
+            problems.append(
+                doc.problem(
+                    ("team", roles[i], "placement"),
+                    f"robot {i} ({roles[i]}) starts at ({x[i]:.3f}, {y[i]:.3f}), closer than "
+                    f"{wall:g} m to the arena's edge (the barrier's margin); "
+                    "move its 'at' point inward",
+                )
             )
+    need = max(safety_radius, startup or 0.0)
+    why = (
+        f"{library} drives the robots from their chargers to their starts and can finish only "
+        f"with starts at least {need:.2f} m apart"
+        if startup and startup >= safety_radius
+        else f"the Robotarium's barrier needs at least {need:g} m"
+    )
     n = poses.shape[1]
     for i in range(n):
         for j in range(i + 1, n):
             d = float(np.hypot(x[i] - x[j], y[i] - y[j]))
-            if d < safety_radius:
-                raise SpecError(
-                    [
-                        doc.problem(
-                            ("team", roles[j], "placement"),
-                            f"robots {i} ({roles[i]}) and {j} ({roles[j]}) start {d:.3f} m apart; "
-                            f"the Robotarium's barrier needs at least {safety_radius:g} m: "
-                            "give each robot its own 'at' point, that far from the others "
-                            "(allowing for the jitter)",
-                        )
-                    ]
+            if d < need:
+                problems.append(
+                    doc.problem(
+                        ("team", roles[j], "placement"),
+                        f"robots {i} ({roles[i]}) and {j} ({roles[j]}) start {d:.3f} m apart; "
+                        f"{why}: give each robot its own 'at' point, that far from the others "
+                        "(allowing for the jitter)",
+                    )
                 )
+    if problems:
+        raise SpecError(problems)
 
 
 class RobotariumTarget:
@@ -124,19 +154,36 @@ class RobotariumTarget:
         self._fresh = False  # whether get_poses() may be called (a step() came after the last)
         self.get_poses_calls = 0
         self.step_calls = 0
+        self.to_start = 0  # iterations go_to took to bring the robots to their starts
+        self.startup_iterations = 0  # iterations the library's start-up phase took
+        self.startup_output: list[str] = []  # what the library printed while starting
 
     def reset(self) -> None:
         poses = start_poses(self.scenario, self.world, self.seed, self.trial)
-        check_start(self.scenario, self.world, poses, Limits(), self.safety_radius)
-        n = poses.shape[1]
-        self.robotarium = make_robotarium(
-            self.rps,
-            number_of_robots=n,
-            show_figure=self.show,
-            sim_in_real_time=False,
-            initial_conditions=poses.copy(),
+        library = f"rps {self.rps.version} ({self.rps.generation})"
+        check_start(
+            self.scenario,
+            self.world,
+            poses,
+            Limits(),
+            self.safety_radius,
+            self.rps.startup,
+            library,
         )
-        limits = Limits.of(self.robotarium)
+        n = poses.shape[1]
+        printed = io.StringIO()
+        with contextlib.redirect_stdout(printed):
+            self.robotarium = make_robotarium(
+                self.rps,
+                seed=startup_seed(self.seed, self.trial),
+                number_of_robots=n,
+                show_figure=self.show,
+                sim_in_real_time=False,
+                initial_conditions=poses.copy(),
+            )
+        self.startup_output = [ln for ln in printed.getvalue().splitlines() if ln.strip()]
+        self.startup_iterations = startup_iterations(self.robotarium)
+        limits = Limits.of(self.robotarium, library)
         check_start(self.scenario, self.world, poses, limits, self.safety_radius)
         self.driver = Driver(
             self.rps,
@@ -147,20 +194,22 @@ class RobotariumTarget:
             margin=self.margin,
         )
         if self.show:
-            self._draw_regions()
-        self._fresh = True
-        self.get_poses_calls = self.step_calls = 0
-
-    def _draw_regions(self) -> None:
-        axes = getattr(self.robotarium, "axes", None)
-        if axes is None or not hasattr(axes, "add_patch"):
-            return
-        from matplotlib.patches import Circle
-
-        axes.set_aspect("equal")
-        for name, region in self.world.regions.items():
-            axes.add_patch(Circle(region.center, region.radius, fill=False, ls="--", ec="0.5"))
-            axes.annotate(name, region.center, ha="center", va="center", color="0.4")
+            draw_regions(
+                self.robotarium,
+                {
+                    k: {"center": r.center, "radius": r.radius}
+                    for k, r in self.world.regions.items()
+                },
+            )
+        self.get_poses_calls = 1
+        self.step_calls = 0
+        x = np.array(self.robotarium.get_poses(), dtype=float)
+        # As the exported script does: where the library left the robots off their starts
+        # (2.x stops within a few cm of them), drive them there first.
+        self._poses, self.to_start = go_to(self.robotarium, self.driver, x, poses[:2])
+        self.get_poses_calls += self.to_start
+        self.step_calls += self.to_start
+        self._fresh = False
 
     def sense(self) -> np.ndarray:
         if self.robotarium is None or self.driver is None:
@@ -206,7 +255,9 @@ class RobotariumTarget:
                 "end_call": self.rps.finish_name,
             },
             "iterations": st.iterations,
-            "testbed_seconds": round(st.iterations * lim.time_step, 1),
+            "startup_iterations": self.startup_iterations,
+            "to_start": self.to_start,
+            "testbed_seconds": round((self.startup_iterations + st.iterations) * lim.time_step, 1),
             "limits": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(lim).items()},
             "barrier": {"safety_radius": self.safety_radius, "gain": self.barrier_gain},
             "factories": st.used,
@@ -223,6 +274,7 @@ class RobotariumTarget:
             },
             "closest_approach": _finite(st.closest),
             "closest_to_wall": _finite(st.closest_wall),
+            "startup_output": self.startup_output,
             "library_report": [ln for ln in out.getvalue().splitlines() if ln.strip()],
         }
 
@@ -236,19 +288,26 @@ def _m(value: float | None) -> str:
     return "-" if value is None else f"{value:.3f} m"
 
 
+def _points(limits: dict[str, Any]) -> str:
+    off = limits["collision_offset"]
+    return f"points {off:g} m ahead of the centres" if off else "centres"
+
+
 def format_report(block: dict[str, Any]) -> str:
     """The report's lines for the text summary."""
     lib, lim, cmd, v = block["library"], block["limits"], block["commands"], block["violations"]
+    startup = block.get("startup_iterations", 0)
+    more = f" (+ {startup} starting up)" if startup else ""
     lines = [
         f"robotarium rps {lib['version']} ({lib['generation']} API), {block['iterations']} "
-        f"iterations = {block['testbed_seconds']} s on the testbed",
+        f"iterations{more} = {block['testbed_seconds']} s on the testbed",
         f"violations boundary {v['boundary']}, collision {v['collision']}, actuator "
         f"{v['actuator']}, barrier failures {v['barrier_failures']}",
         f"commands   |v| <= {cmd['max_linear']:.3f} of {lim['max_linear']:.3f} m/s, "
         f"|w| <= {cmd['max_angular']:.2f} of {lim['max_angular']:.2f} rad/s, "
         f"wheels <= {cmd['max_wheel']:.2f} of {lim['max_wheel']:.2f} rad/s",
-        f"closest    {_m(block['closest_approach'])} between centres (collision at "
-        f"{lim['robot_diameter']:g} m), {_m(block['closest_to_wall'])} to the boundary",
+        f"closest    {_m(block['closest_approach'])} between {_points(lim)} (collision at "
+        f"{lim['collision_diameter']:g} m), {_m(block['closest_to_wall'])} to the boundary",
     ]
     lines += [f"rps says   {ln.strip()}" for ln in block["library_report"]]
     return "\n".join(lines)

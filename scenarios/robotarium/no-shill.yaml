@@ -11,18 +11,18 @@ team:
     mission: ../../missions/mark.yaml
     count: 3
     placement:
-      at: [[-1.05, 0.15], [-0.75, 0.2], [-0.8, -0.2]]
-      jitter: 0.02
+      at: [[-0.7, 0.0], [-1.02, 0.32], [-1.02, -0.32]]
+      jitter: 0.01
     attributes:
       threshold: {blocks: [1, 2]}    # thresholds 1, 1, 2
   shill:
     mission: ../../missions/shill.yaml
     count: 0
-    placement: {at: [[-1.05, -0.2]]}
+    placement: {at: [[-0.56, -0.42]]}
   pusher:
     mission: ../../missions/pusher.yaml
     count: 1
-    placement: {at: [[-1.25, 0.0]]}     # [10, 40]: the start area's edge, away from the goal
+    placement: {at: [[-1.34, 0.0]]}     # behind the start area, away from the goal (paper: its edge)
 motion: {speed: 0.0046, max_speed: 0.00552, mode: clip, edges: clamp}   # [0.23, 0.276] x 0.02
 steps: 3000
 seed: 1
