@@ -155,7 +155,7 @@ def test_missing_library_says_what_to_install(monkeypatch, capsys):
         raise ImportError(f"No module named '{name.split('.')[0]}'")
 
     monkeypatch.setattr(drive, "_import", no_rps)
-    with pytest.raises(RpsMissing, match=r"pip install 'pushpull\[robotarium\]'"):
+    with pytest.raises(RpsMissing, match=r"pip install 'pushpull-robotics\[robotarium\]'"):
         find_rps()
     mission = str(ROOT / "missions/mark.yaml")
     code = main(["mission", "run", mission, "--scenario", str(SCENARIO), "--target", "robotarium"])
