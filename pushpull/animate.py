@@ -18,7 +18,14 @@ from pushpull.errors import Problem, SpecError
 from pushpull.output import format_from_suffix
 from pushpull.progress import Progress
 from pushpull.style import Style, default_style
-from pushpull.traceplot import ARENA_COLOR, Trace, draw_arena, legend_handles, state_runs
+from pushpull.traceplot import (
+    ARENA_COLOR,
+    Trace,
+    draw_arena,
+    figure_aspect,
+    legend_handles,
+    state_runs,
+)
 
 FORMATS = ("gif", "mp4", "html")
 WIDTH_PX = 800  # frame width; the height follows the arena's shape
@@ -111,11 +118,10 @@ class Animator:
         self.colors = trace.colors(self.style)
         self._rgba = to_rgba_array(self.colors.ravel()).reshape(*self.colors.shape, 4)
         world = trace.world
-        xmin, ymin, xmax, ymax = world["bounds"]
         handles = legend_handles(trace, self.style)
         rows = math.ceil(len(handles) / 4)
         w_in = width_px / dpi
-        h_in = 0.9 * w_in * (ymax - ymin) / (xmax - xmin) + 0.9 + 0.22 * rows
+        h_in = 0.9 * w_in * figure_aspect(world["bounds"]) + 0.9 + 0.22 * rows
         h_px = 16 * math.ceil(h_in * dpi / 16)  # video encoders want sizes in blocks of 16
         # A Figure of its own on an Agg canvas: pyplot's global state is left alone.
         self.fig = Figure(figsize=(w_in, h_px / dpi), dpi=dpi, layout="constrained")

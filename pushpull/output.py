@@ -66,10 +66,9 @@ def trajectories_png(team: Team, result: RunResult, trial: int = 0) -> bytes:
     import matplotlib.pyplot as plt
 
     from pushpull.run import world_info
-    from pushpull.traceplot import draw_arena
+    from pushpull.traceplot import draw_arena, figure_aspect
 
-    xmin, ymin, xmax, ymax = team.world.bounds
-    fig, ax = plt.subplots(figsize=(10, 10 * (ymax - ymin) / (xmax - xmin) + 1.2), dpi=150)
+    fig, ax = plt.subplots(figsize=(10, 10 * figure_aspect(team.world.bounds) + 1.2), dpi=150)
     draw_arena(ax, world_info(team))
     pos = result.trace_pos[:, trial]
     for role in team.roles:

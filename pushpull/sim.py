@@ -52,9 +52,7 @@ class Simulator:
         self.pos = np.where(active[:, None, None], new, self.pos)
 
     def _constrain(self, pos: np.ndarray) -> None:
-        xmin, ymin, xmax, ymax = self.world.bounds
-        np.clip(pos[..., 0], xmin, xmax, out=pos[..., 0])
-        np.clip(pos[..., 1], ymin, ymax, out=pos[..., 1])
+        self._walls(pos)
         for c, r in zip(self.world.obstacle_centers, self.world.obstacle_radii, strict=True):
             rel = pos - c
             d = np.sqrt(rel[..., 0] ** 2 + rel[..., 1] ** 2)
@@ -65,3 +63,10 @@ class Simulator:
                 out = c + rel * scale[..., None]
                 out[..., 0] = np.where(inside & (d == 0), c[0] + r, out[..., 0])
                 pos[inside] = out[inside]
+        # An obstacle that reaches past a wall pushes robots through it: the walls win.
+        self._walls(pos)
+
+    def _walls(self, pos: np.ndarray) -> None:
+        xmin, ymin, xmax, ymax = self.world.bounds
+        np.clip(pos[..., 0], xmin, xmax, out=pos[..., 0])
+        np.clip(pos[..., 1], ymin, ymax, out=pos[..., 1])

@@ -19,6 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from pushpull.errors import Problem, SpecError, did_you_mean
 from pushpull.registry import Registry, default_registry
 from pushpull.triggers import COMBINATORS
+from pushpull.worldcheck import check_numbers, check_world
 from pushpull.yamlio import Located, load_document, required_fields
 
 _STRICT = ConfigDict(extra="forbid", strict=True, populate_by_name=True)
@@ -378,6 +379,13 @@ def parse_trigger(data: Any, origin: Origin, registry: Registry, problems: list[
     return None if params is None else TriggerNode(name, origin, params)
 
 
+def _bad_numbers(doc: Located, problems: list[Problem]) -> bool:
+    """Add a problem for each number of `doc` a run cannot use (see `check_numbers`)."""
+    bad = check_numbers(doc)
+    problems.extend(bad)
+    return bool(bad)
+
+
 def load_assemblage(
     path: Path, registry: Registry, problems: list[Problem], overrides: DocHook | None = None
 ) -> Assemblage | None:
@@ -389,6 +397,8 @@ def load_assemblage(
     if overrides is not None:
         doc = overrides(doc, "assemblage", problems)
     origin = Origin(doc, ())
+    if _bad_numbers(doc, problems):
+        return None
     spec = validate(AssemblageSpec, doc.data, origin, problems)
     if spec is None:
         return None
@@ -529,6 +539,8 @@ def load_mission(
     if overrides is not None:
         doc = overrides(doc, "mission", problems)
     origin = Origin(doc, ())
+    if _bad_numbers(doc, problems):
+        raise SpecError(problems)
     spec = validate(MissionSpec, doc.data, origin, problems)
     if spec is None:
         raise SpecError(problems)
@@ -585,6 +597,8 @@ def load_scenario(
     if overrides is not None:
         doc = overrides(doc, "scenario", problems)
     origin = Origin(doc, ())
+    if _bad_numbers(doc, problems):
+        raise SpecError(problems)
     spec = validate(ScenarioSpec, doc.data, origin, problems)
     if spec is None:
         raise SpecError(problems)
@@ -654,6 +668,8 @@ def load_scenario(
                 ("measure", "region"),
             )
         )
+    if not problems:  # the world's checks assume names that resolve
+        problems.extend(check_world(spec, doc))
     stop = None
     if spec.stop_when is not None:
         stop = parse_trigger(spec.stop_when, Origin(doc, ("stop_when",)), registry, problems)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -169,6 +170,17 @@ def _read_summary(path: Path) -> dict[str, Any]:
                 )
             ]
         )
+    b = world["bounds"]
+    if not (
+        isinstance(b, list)
+        and len(b) == 4
+        and all(isinstance(v, int | float) and math.isfinite(v) for v in b)
+        and b[0] < b[2]
+        and b[1] < b[3]
+    ):
+        raise SpecError(
+            [Problem(str(path), 1, 1, "world.bounds must be four finite numbers x0, y0, x1, y1")]
+        )
     return summary
 
 
@@ -271,6 +283,17 @@ def state_runs(states: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(starts, ends, strict=True))
 
 
+#: The tallest and flattest a figure's arena is drawn, height over width: a long thin arena
+#: gets a figure of sane size (the arena keeps its shape inside it).
+ASPECT_RANGE = (0.1, 4.0)
+
+
+def figure_aspect(bounds) -> float:
+    """The height over width of the figure area that shows an arena of these `bounds`."""
+    xmin, ymin, xmax, ymax = bounds
+    return min(max((ymax - ymin) / (xmax - xmin), ASPECT_RANGE[0]), ASPECT_RANGE[1])
+
+
 def draw_arena(ax, world: dict[str, Any]) -> None:
     """The arena, its labelled regions and its obstacles, on a matplotlib Axes."""
     from matplotlib.patches import Circle, Rectangle
@@ -321,12 +344,11 @@ def plot_trace(trace: Trace, style: Style | None = None):
 
     style = style or default_style()
     world = trace.world
-    xmin, ymin, xmax, ymax = world["bounds"]
     colors = trace.colors(style)
     roles = trace.agent_roles
     n = trace.n_agents
     width = 10.0
-    arena_h = width * (ymax - ymin) / (xmax - xmin)
+    arena_h = width * figure_aspect(world["bounds"])
     timeline_h = min(0.6 + 0.22 * n, MAX_TIMELINE_IN)
     # A Figure of its own (not pyplot's): no global state, nothing to close, any backend.
     fig = Figure(figsize=(width, arena_h + timeline_h + 1.6), layout="constrained")

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from pushpull.errors import Problem, SpecError
+from pushpull.reading import DATA_LIMIT, read_bytes
 
 FILE = "vectors.npz"
 FORMAT = 1
@@ -130,7 +131,8 @@ class Vectors:
             return SpecError([Problem(name, 0, 0, message + hint)])
 
         try:
-            with np.load(path, allow_pickle=False) as z:
+            raw = io.BytesIO(read_bytes(path, DATA_LIMIT, "vectors.npz"))
+            with np.load(raw, allow_pickle=False) as z:
                 arrays = {k: z[k] for k in ("meta", "agents", "values", "total") if k in z.files}
         except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
             raise bad(f"not a vectors file ({exc})") from None
