@@ -58,7 +58,7 @@ def _format_summary(s: dict) -> str:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from pushpull.output import write_run
+    from pushpull.output import check_run_folder, write_run
     from pushpull.run import scenario_with_mission, simulate, summarize
 
     scenario = scenario_with_mission(
@@ -66,6 +66,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     )
     if args.out is not None:
         # Fail before the run, not after it, when the results cannot be written.
+        check_run_folder(Path(args.out), args.force)
         try:
             Path(args.out).mkdir(parents=True, exist_ok=True)
         except OSError as exc:
@@ -283,6 +284,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     run.add_argument("--out", help="folder for summary.json, trace.csv and trajectories.png")
+    run.add_argument("--force", action="store_true", help="replace an earlier run's files in --out")
     run.add_argument(
         "--target",
         choices=["sim", "robotarium"],

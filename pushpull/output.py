@@ -93,6 +93,31 @@ def trajectories_png(team: Team, result: RunResult, trial: int = 0) -> bytes:
     return buf.getvalue()
 
 
+#: The files a run folder holds (vectors.npz only when the run recorded vectors).
+RUN_FILES = ("summary.json", "trace.csv", "trajectories.png", "vectors.npz")
+
+
+def check_run_folder(out: Path, force: bool = False) -> None:
+    """Refuse an `out` that holds an earlier run's files unless `force`: nothing is replaced
+    silently. A SpecError names the files found."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise SpecError([Problem(str(out), 0, 0, "is a file, not a folder; give another --out")])
+    found = [n for n in RUN_FILES if (out / n).exists()] if out.is_dir() else []
+    if found and not force:
+        raise SpecError(
+            [
+                Problem(
+                    str(out),
+                    0,
+                    0,
+                    f"holds an earlier run ({', '.join(found)}); give another --out, or add "
+                    "--force to replace it",
+                )
+            ]
+        )
+
+
 def write_run(out: Path, summary: dict[str, Any], team: Team, result: RunResult) -> list[Path]:
     """Write summary.json, trace.csv and trajectories.png into `out`, and vectors.npz when the
     run recorded its behaviours' vectors."""
@@ -115,4 +140,12 @@ def write_run(out: Path, summary: dict[str, Any], team: Team, result: RunResult)
     return written
 
 
-__all__ = ["format_from_suffix", "trace_csv", "trajectories_png", "write_atomic", "write_run"]
+__all__ = [
+    "RUN_FILES",
+    "check_run_folder",
+    "format_from_suffix",
+    "trace_csv",
+    "trajectories_png",
+    "write_atomic",
+    "write_run",
+]

@@ -187,10 +187,12 @@ def test_an_unfinished_line_is_dropped_on_reopening(reference, tmp_path):
     store.append(rows)
     with open(tmp_path / "o/trials.csv", "ab") as fh:
         fh.write(b"0,4,1P1S,1,1,none,2,")
+    store.close()
     store = TrialStore.open(tmp_path / "o", plan.manifest)
     assert store.done() == {(0, 0), (0, 1)}
     assert (tmp_path / "o/trials.csv").read_bytes().endswith(b"\n")
     store.append(rows)  # rows already there are not written twice
+    store.close()
     assert len(read_rows(tmp_path / "o")) == 2
 
 

@@ -12,6 +12,7 @@ import contextlib
 import multiprocessing as mp
 import os
 import signal
+import sys
 import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -261,7 +262,25 @@ def run(
     (pushpull.experiment.cluster; ClusterError if it cannot be reached).
     """
     t0, c0 = time.perf_counter(), time.process_time()
-    store = TrialStore.open(Path(out), plan.manifest)
+    client = None
+    if scheduler:  # before the folder is touched: a cluster that cannot be reached leaves none
+        from pushpull.experiment import cluster
+
+        client = cluster.connect(scheduler)
+    try:
+        store = TrialStore.open(Path(out), plan.manifest)
+    except BaseException:
+        if client is not None:
+            client.close()
+        raise
+    with store:
+        return _run(plan, store, client, workers, quiet, stream, scheduler, t0, c0)
+
+
+def _run(plan, store, client, workers, quiet, stream, scheduler, t0, c0) -> Outcome:
+    if store.repaired:
+        print(f"pushpull: repaired {store.repaired}", file=stream or sys.stderr)
+    out = store.folder
     done = store.done()
     tasks = []
     for cond in plan.experiment.conditions:
@@ -271,11 +290,9 @@ def run(
     tasks.sort(key=lambda t: -plan.agents[t[0]])  # the biggest teams first, for balance
     total = len(plan.experiment.conditions) * plan.trials
     todo = sum(len(m) for _, m in tasks)
-    client = None
-    if scheduler:
+    if client is not None:
         from pushpull.experiment import cluster
 
-        client = cluster.connect(scheduler)
         workers = cluster.threads(client)
     else:
         workers = max(1, min(workers or default_workers(), len(tasks) or 1))

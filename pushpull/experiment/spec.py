@@ -9,9 +9,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, StringConstraints
 
 from pushpull.compile import compile_team
 from pushpull.errors import Problem, SpecError
@@ -42,11 +42,17 @@ _SET_DOC = (
 )
 
 
+#: A level's label: a short single-line name, since it is written in every row of trials.csv.
+Label = Annotated[
+    str, StringConstraints(min_length=1, max_length=100, pattern=r"^[^\x00-\x1f\x7f]*$")
+]
+
+
 class LevelSpec(BaseModel):
     """One level of a factor: the label written in the results, and what it sets."""
 
     model_config = _STRICT
-    label: str | int = Field(description="how the results name this level (e.g. none, 1P2S, 4)")
+    label: Label | int = Field(description="how the results name this level (e.g. none, 1P2S, 4)")
     description: str = ""
     set: Settings = Field(default_factory=dict, description=_SET_DOC)
 

@@ -4,6 +4,13 @@ Rows are appended whole (one write per batch of rows, then fsync), so a run stop
 moment leaves complete rows plus at most one incomplete last line, which the next opening
 drops. When every trial is in, the file is rewritten sorted by condition and trial, in one
 atomic replacement, so that it does not depend on the order the workers finished in.
+
+The folder is kept as a database would keep it. A run holds an exclusive lock on it (the file
+`.lock`, naming the holder), so a second run into the same folder is refused. Every row is
+checked against run.json whenever the folder is opened: its fields, a condition and trial of
+the plan, the condition's seed and labels, numbers that can be outcomes, and no second row
+for a trial. A run sets bad rows aside in trials.rejected.csv (with the reason) and runs
+their trials again, saying so; a report refuses a folder with bad rows, naming their lines.
 """
 
 from __future__ import annotations
@@ -11,14 +18,22 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import os
+import socket
+import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from pushpull.errors import SpecError, clip
 from pushpull.output import write_atomic
+from pushpull.reading import DATA_LIMIT, DOCUMENT_LIMIT, load_json, read_bytes
 
 MANIFEST = "run.json"
 TRIALS = "trials.csv"
+REJECTED = "trials.rejected.csv"
+LOCK = ".lock"
 FORMAT = 1
 #: Manifest fields that must agree for a run to be continued in the same folder.
 IDENTITY = ("format", "experiment", "seed", "trials", "steps", "columns", "conditions", "inputs")
@@ -48,8 +63,102 @@ def _differences(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
     return out
 
 
+@dataclass(frozen=True)
+class BadRow:
+    """A line of trials.csv that is not a row of the run, and why."""
+
+    line: int
+    reason: str
+    text: bytes
+
+
+def _parse_int(text: str) -> int | None:
+    return int(text) if text.isascii() and text.lstrip("-").isdigit() and len(text) < 20 else None
+
+
+def check_rows(raw: bytes, manifest: dict[str, Any]) -> tuple[list[dict[str, str]], list[BadRow]]:
+    """The rows of a trials.csv's bytes (after the header) that belong to the run, and the rest.
+
+    An incomplete last line (an interrupted append) is neither: it is left out.
+    """
+    columns = list(manifest["columns"])
+    conditions = {int(c["index"]): c for c in manifest["conditions"]}
+    trials = int(manifest["trials"])
+    factors = list(manifest.get("factors", {}))
+    lines = raw.split(b"\n")[1:-1]  # the header, and what follows the last newline
+    good: list[dict[str, str]] = []
+    bad: list[BadRow] = []
+    first: dict[tuple[int, int], int] = {}
+    for number, line in enumerate(lines, start=2):
+        reason, row = _check_row(line, columns, conditions, trials, factors)
+        if row is not None:
+            key = (int(row["condition"]), int(row["trial"]))
+            if key in first:
+                reason = (
+                    f"a second row for condition {key[0]} trial {key[1]} (the first is at "
+                    f"line {first[key]})"
+                )
+            else:
+                first[key] = number
+                good.append(row)
+                continue
+        bad.append(BadRow(number, reason, line))
+    return good, bad
+
+
+def _check_row(line, columns, conditions, trials, factors) -> tuple[str, dict[str, str] | None]:
+    try:
+        [fields] = list(csv.reader([line.decode("utf-8")], strict=True))
+    except (UnicodeDecodeError, csv.Error, ValueError):
+        return "not a line of CSV text", None
+    if len(fields) != len(columns):
+        return f"{len(fields)} fields, not {len(columns)} (a torn or foreign line)", None
+    row = dict(zip(columns, fields, strict=True))
+    c, t = _parse_int(row["condition"]), _parse_int(row["trial"])
+    if c is None or c not in conditions:
+        return "no such condition in run.json", None
+    if t is None or not 0 <= t < trials:
+        return f"no such trial (trials are 0 to {trials - 1})", None
+    cond = conditions[c]
+    if row["seed"] != str(cond.get("seed")):
+        return f"seed {clip(row['seed'], 30)} is not condition {c}'s seed {cond.get('seed')}", None
+    labels = cond.get("labels", {})
+    for f in factors:
+        if f in labels and row.get(f) != str(labels[f]):
+            return f"{f} is not condition {c}'s level {labels[f]}", None
+    for name in ("steps_run", "in_goal", "measured"):
+        v = _parse_int(row[name])
+        if v is None or v < 0:
+            return f"{name} is not a count", None
+    if row["steps_to_all_in_goal"] != "":
+        v = _parse_int(row["steps_to_all_in_goal"])
+        if v is None or v < 0:
+            return "steps_to_all_in_goal is not a step", None
+    if row["proportion_in_goal"] != "":
+        try:
+            p = float(row["proportion_in_goal"])
+        except ValueError:
+            p = math.nan
+        if not 0.0 <= p <= 1.0:
+            return "proportion_in_goal is not a proportion", None
+    return "", row
+
+
+def _bad_lines(path: Path, bad: list[BadRow], most: int = 5) -> str:
+    shown = "; ".join(f"{path}:{b.line}: {b.reason}" for b in bad[:most])
+    more = f"; and {len(bad) - most} more" if len(bad) > most else ""
+    return shown + more
+
+
+def _holder() -> str:
+    return f"pid {os.getpid()} on {socket.gethostname()} since {time.strftime('%Y-%m-%d %H:%M:%S')}"
+
+
 class TrialStore:
-    """The results of one run in a folder; re-opened, it knows which trials are already done."""
+    """The results of one run in a folder; re-opened, it knows which trials are already done.
+
+    Opening takes the folder's lock; `close` (or leaving a `with` block) gives it back.
+    """
 
     def __init__(self, folder: Path, manifest: dict[str, Any]):
         self.folder = Path(folder)
@@ -57,6 +166,9 @@ class TrialStore:
         self.columns: list[str] = list(manifest["columns"])
         self.csv = self.folder / TRIALS
         self._done: set[tuple[int, int]] = set()
+        self._lock: int | None = None
+        #: What opening repaired, in words (None: nothing): bad rows set aside.
+        self.repaired: str | None = None
 
     @classmethod
     def open(cls, folder: Path, manifest: dict[str, Any]) -> TrialStore:
@@ -64,39 +176,76 @@ class TrialStore:
         folder = Path(folder)
         if folder.exists() and not folder.is_dir():
             raise StoreError(f"{folder} is a file, not a folder; give another --out")
-        mpath = folder / MANIFEST
-        if mpath.is_file():
-            try:
-                old = json.loads(mpath.read_text())
-            except (OSError, ValueError) as exc:
-                raise StoreError(
-                    f"{mpath} is unreadable ({exc}); delete {folder} to start over"
-                ) from None
-            diff = _differences(old, manifest)
-            if diff:
-                raise StoreError(
-                    f"{folder} holds a run that was started differently ("
-                    + "; ".join(diff)
-                    + f"). Re-run with the same arguments to finish it, or give another --out, "
-                    f"or delete {folder} to start over"
-                )
-        elif folder.is_dir() and any(folder.iterdir()):
-            raise StoreError(
-                f"{folder} is not empty and holds no experiment run; give an empty or new folder"
-            )
+        made = not folder.exists()
         folder.mkdir(parents=True, exist_ok=True)
         store = cls(folder, manifest)
-        if not mpath.is_file():
-            write_atomic(mpath, (json.dumps(manifest, indent=2) + "\n").encode())
-        store._load()
+        try:
+            store._take_lock()
+            store._check_manifest()
+            store._load()
+        except BaseException:
+            store.close()
+            if made and not any(p.name != LOCK for p in folder.iterdir()):
+                (folder / LOCK).unlink(missing_ok=True)
+                folder.rmdir()
+            raise
         return store
+
+    def _take_lock(self) -> None:
+        import fcntl
+
+        path = self.folder / LOCK
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0), 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            holder = os.read(fd, 500).decode("utf-8", "replace").strip() or "another process"
+            os.close(fd)
+            raise StoreError(
+                f"another run is writing to {self.folder} ({clip(holder, 200)}); wait for it "
+                "to end, or give another --out"
+            ) from None
+        os.ftruncate(fd, 0)
+        os.write(fd, (_holder() + "\n").encode())
+        self._lock = fd
+
+    def close(self) -> None:
+        """Give back the folder's lock."""
+        if self._lock is not None:
+            os.close(self._lock)  # closing the descriptor releases the lock
+            self._lock = None
+
+    def __enter__(self) -> TrialStore:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _check_manifest(self) -> None:
+        mpath = self.folder / MANIFEST
+        if mpath.is_file():
+            diff = _differences(read_manifest(self.folder), self.manifest)
+            if diff:
+                raise StoreError(
+                    f"{self.folder} holds a run that was started differently ("
+                    + "; ".join(diff)
+                    + "). Re-run with the same arguments to finish it, or give another --out, "
+                    f"or delete {self.folder} to start over"
+                )
+            return
+        if any(p.name != LOCK for p in self.folder.iterdir()):
+            raise StoreError(
+                f"{self.folder} is not empty and holds no experiment run; give an empty or "
+                "new folder"
+            )
+        write_atomic(mpath, (json.dumps(self.manifest, indent=2) + "\n").encode())
 
     def _load(self) -> None:
         header = _line(self.columns)
         if not self.csv.is_file():
             write_atomic(self.csv, header)
             return
-        raw = self.csv.read_bytes()
+        raw = _read(self.csv)
         if not raw.endswith(b"\n"):
             # An interrupted append: keep the complete lines only.
             cut = raw.rfind(b"\n") + 1
@@ -113,8 +262,26 @@ class TrialStore:
                 f"{self.csv} does not start with the expected header; delete {self.folder} "
                 "to start over"
             )
-        for row in csv.DictReader(io.StringIO(raw.decode("utf-8"))):
-            self._done.add((int(row["condition"]), int(row["trial"])))
+        good, bad = check_rows(raw, self.manifest)
+        if bad:
+            self._set_aside(header, good, bad)
+        self._done = {(int(r["condition"]), int(r["trial"])) for r in good}
+
+    def _set_aside(self, header: bytes, good: list[dict[str, str]], bad: list[BadRow]) -> None:
+        """Move bad rows to trials.rejected.csv (line, reason, text) and keep the good ones."""
+        rejected = self.folder / REJECTED
+        old = _read(rejected) if rejected.is_file() else _line(["line", "reason", "text"])
+        add = b"".join(
+            _line([b.line, b.reason, b.text.decode("utf-8", "replace")[:1000]]) for b in bad
+        )
+        write_atomic(rejected, old + add)
+        data = header + b"".join(_line([r[c] for c in self.columns]) for r in good)
+        write_atomic(self.csv, data)
+        self.repaired = (
+            f"{self.csv}: set aside {len(bad)} row{'s' if len(bad) > 1 else ''} that "
+            f"{'are' if len(bad) > 1 else 'is'} not rows of this run, in {rejected} "
+            f"({_bad_lines(self.csv, bad, 3)}); their trials run again"
+        )
 
     def done(self) -> set[tuple[int, int]]:
         """(condition, trial) pairs whose rows are in the file."""
@@ -133,6 +300,11 @@ class TrialStore:
                 n = os.write(fd, view)
                 view = view[n:]
             os.fsync(fd)
+        except OSError as exc:
+            raise StoreError(
+                f"cannot write to {self.csv}: {exc.strerror or exc}; {len(self._done)} trials "
+                "are saved there (run the same command again once there is room)"
+            ) from None
         finally:
             os.close(fd)
         self._done.update((int(r["condition"]), int(r["trial"])) for r in fresh)
@@ -142,7 +314,13 @@ class TrialStore:
         rows = read_rows(self.folder)
         rows.sort(key=lambda r: (int(r["condition"]), int(r["trial"])))
         data = _line(self.columns) + b"".join(_line([r[c] for c in self.columns]) for r in rows)
-        write_atomic(self.csv, data)
+        try:
+            write_atomic(self.csv, data)
+        except OSError as exc:
+            raise StoreError(
+                f"cannot sort {self.csv}: {exc.strerror or exc}; all {len(rows)} trials are "
+                "saved there, unsorted"
+            ) from None
 
 
 def _line(values: list[Any]) -> bytes:
@@ -151,19 +329,67 @@ def _line(values: list[Any]) -> bytes:
     return buf.getvalue().encode("utf-8")
 
 
+def _read(path: Path) -> bytes:
+    try:
+        return read_bytes(path, DATA_LIMIT, what=path.name)
+    except SpecError as exc:
+        raise StoreError(str(exc)) from None
+
+
+_MANIFEST_KEYS = {"format": int, "trials": int, "columns": list, "conditions": list}
+
+
 def read_manifest(folder: Path) -> dict[str, Any]:
-    """The run.json of a results folder."""
+    """The run.json of a results folder, checked to be one (StoreError if it is not)."""
     path = Path(folder) / MANIFEST
     if not path.is_file():
         raise StoreError(f"{folder} holds no experiment run (no {MANIFEST}); run one with --out")
-    return json.loads(path.read_text())
+    try:
+        data = load_json(path, DOCUMENT_LIMIT, what=MANIFEST)
+    except SpecError as exc:
+        raise StoreError(f"{exc}; delete {folder} to start over") from None
+    ok = isinstance(data, dict) and all(
+        isinstance(data.get(k), t) and not isinstance(data.get(k), bool)
+        for k, t in _MANIFEST_KEYS.items()
+    )
+    if ok:
+        ok = (
+            data["format"] == FORMAT
+            and all(isinstance(c, str) for c in data["columns"])
+            and all(
+                isinstance(c, dict)
+                and isinstance(c.get("index"), int)
+                and isinstance(c.get("labels", {}), dict)
+                for c in data["conditions"]
+            )
+        )
+    if not ok:
+        raise StoreError(
+            f"{path} is not the description of an experiment run of this version (format "
+            f"{FORMAT}); delete {folder} to start over"
+        )
+    return data
 
 
 def read_rows(folder: Path) -> list[dict[str, str]]:
-    """The complete rows of trials.csv, as written (strings), ignoring an incomplete last line."""
+    """The rows of trials.csv, each checked against run.json; StoreError naming bad lines.
+
+    An incomplete last line (a run in progress, or stopped mid-write) is left out.
+    """
+    manifest = read_manifest(folder)
     path = Path(folder) / TRIALS
     if not path.is_file():
         raise StoreError(f"{folder} holds no {TRIALS}")
-    raw = path.read_bytes()
+    raw = _read(path)
     raw = raw[: raw.rfind(b"\n") + 1]
-    return list(csv.DictReader(io.StringIO(raw.decode("utf-8"))))
+    if not raw.startswith(_line(list(manifest["columns"]))):
+        raise StoreError(f"{path}:1: the header is not the columns run.json names")
+    good, bad = check_rows(raw, manifest)
+    if bad:
+        raise StoreError(
+            f"{path} holds {len(bad)} line{'s' if len(bad) > 1 else ''} that "
+            f"{'are' if len(bad) > 1 else 'is'} not rows of this run: {_bad_lines(path, bad)}. "
+            "Run 'pushpull experiment run' again with the same arguments to set them aside "
+            f"(in {REJECTED}) and run their trials again"
+        )
+    return good
