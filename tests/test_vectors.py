@@ -152,7 +152,7 @@ def test_mission_run_records_vectors_by_default_and_checks_the_robots(tmp_path, 
     assert main(["mission", "run", str(MARK), "--steps", "30", "--out", str(out), "--quiet"]) == 0
     assert "vectors.npz" in capsys.readouterr().out
     assert Trace.load(out).vectors.agents.tolist() == list(range(6))
-    args = ["mission", "run", str(MARK), "--steps", "30", "--out", str(out), "--quiet"]
+    args = ["mission", "run", str(MARK), "--steps", "30", "--out", str(out), "--quiet", "--force"]
     assert main([*args, "--vectors", "2"]) == 0
     assert Trace.load(out).vectors.agents.tolist() == [2]
     assert main([*args, "--vectors", "none"]) == 0
