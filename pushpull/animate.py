@@ -24,6 +24,7 @@ from pushpull.traceplot import (
     draw_arena,
     figure_aspect,
     legend_handles,
+    path_order,
     state_runs,
 )
 
@@ -34,6 +35,9 @@ FPS = 30
 GIF_MAX_FPS = 50  # GIF frame times are in hundredths of a second; browsers slow faster ones
 MP4_MAX_FPS = 120
 ROBOT_SIZE = 60.0  # marker area in points^2
+TEXT_PT = 11.0  # every text of a frame: at 100 dpi its capitals and digits are 11 px tall
+TRAIL_WIDTH = 1.6  # points
+TRAIL_ALPHA = 0.85
 CLEAR = 255  # the GIF palette index left free (the palette has 255 colours) for "unchanged"
 
 
@@ -119,24 +123,27 @@ class Animator:
         self._rgba = to_rgba_array(self.colors.ravel()).reshape(*self.colors.shape, 4)
         world = trace.world
         handles = legend_handles(trace, self.style)
-        rows = math.ceil(len(handles) / 4)
+        ncol = min(len(handles), 3)
+        rows = math.ceil(len(handles) / max(ncol, 1))
         w_in = width_px / dpi
-        h_in = 0.9 * w_in * figure_aspect(world["bounds"]) + 0.9 + 0.22 * rows
+        h_in = 0.9 * w_in * figure_aspect(world["bounds"]) + 1.2 + 0.24 * rows
         h_px = 16 * math.ceil(h_in * dpi / 16)  # video encoders want sizes in blocks of 16
         # A Figure of its own on an Agg canvas: pyplot's global state is left alone.
         self.fig = Figure(figsize=(w_in, h_px / dpi), dpi=dpi, layout="constrained")
         FigureCanvasAgg(self.fig)
         self.ax = ax = self.fig.add_subplot()
-        draw_arena(ax, world)
-        ax.set_xlabel("x (m)", fontsize=8)
-        ax.tick_params(labelsize=7)
-        ax.set_title(trace.title, loc="left", fontsize=9)
-        self.fig.legend(
+        draw_arena(ax, world, fontsize=TEXT_PT)
+        ax.set_xlabel("x (m)", fontsize=TEXT_PT)
+        ax.tick_params(labelsize=TEXT_PT)
+        ax.set_title(trace.title, loc="left", fontsize=TEXT_PT)
+        self.legend = self.fig.legend(
             handles=handles,
             loc="outside lower center",
-            ncol=min(len(handles), 4),
-            fontsize=7,
+            ncol=ncol,
+            fontsize=TEXT_PT,
             frameon=False,
+            handletextpad=0.3,
+            columnspacing=1.2,
         )
         self._groups = []  # (agent indices, scatter) per role
         for role, (a, b) in world["roles"].items():
@@ -154,11 +161,18 @@ class Animator:
                 self._groups.append((np.arange(a, b), sc))
         # Trails: one polyline per stretch an agent spends in one state, in that state's colour.
         self._trails: list[tuple[int, int, int, object]] = []  # (agent, first, last step, line)
-        if trails:
-            for i in range(trace.n_agents):
+        if trails:  # the most numerous role underneath, so that it hides no lone robot's trail
+            for i in path_order(trace):
                 for a, b in state_runs(trace.state[:, i]):
                     (line,) = ax.plot(
-                        [], [], lw=1.0, alpha=0.6, color=self.colors[a, i], zorder=3, animated=True
+                        [],
+                        [],
+                        lw=TRAIL_WIDTH,
+                        alpha=TRAIL_ALPHA,
+                        color=self.colors[a, i],
+                        solid_capstyle="round",
+                        zorder=3,
+                        animated=True,
                     )
                     self._trails.append((i, int(a), int(b), line))
         self._counter = ax.text(
@@ -168,7 +182,7 @@ class Animator:
             transform=ax.transAxes,
             ha="right",
             va="bottom",
-            fontsize=9,
+            fontsize=TEXT_PT,
             animated=True,
         )
         self.fig.canvas.draw()
@@ -214,7 +228,7 @@ class Animator:
         cell = max(width // max(len(colours), 1), 1)
         strip = np.tile(ground, (rows * 6, width, 1))
         for k, c in enumerate(colours):
-            for j, alpha in enumerate((1.0, 0.8, 0.6, 0.45, 0.3, 0.15)):
+            for j, alpha in enumerate((1.0, TRAIL_ALPHA, 0.6, 0.45, 0.3, 0.15)):
                 mix = alpha * np.array(to_rgb(c)) + (1 - alpha) * ground
                 strip[j * rows : (j + 1) * rows, k * cell : (k + 1) * cell] = mix
         return np.round(strip * 255).astype(np.uint8)

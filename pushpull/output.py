@@ -14,8 +14,6 @@ from pushpull.compile import Team
 from pushpull.errors import Problem, SpecError
 from pushpull.runtime import RunResult
 
-ROLE_COLORS = {"mark": "tab:green", "shill": "saddlebrown", "pusher": "tab:blue"}
-
 
 def format_from_suffix(path: str | Path, formats, what: str) -> str:
     """The format named by `path`'s suffix; a SpecError naming `formats` when it is not one."""
@@ -59,37 +57,26 @@ def trace_csv(team: Team, result: RunResult, trial: int = 0) -> bytes:
 
 
 def trajectories_png(team: Team, result: RunResult, trial: int = 0) -> bytes:
-    """A plot of every agent's path over the arena, with regions and obstacles."""
-    import matplotlib
+    """A plot of every agent's path over the arena, with regions and obstacles, in the colours
+    of every other view (pushpull.style)."""
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from pushpull.style import default_style
+    from pushpull.traceplot import Trace, draw_arena, draw_paths, figure_aspect, legend_handles
 
-    from pushpull.run import world_info
-    from pushpull.traceplot import draw_arena, figure_aspect
-
-    fig, ax = plt.subplots(figsize=(10, 10 * figure_aspect(team.world.bounds) + 1.2), dpi=150)
-    draw_arena(ax, world_info(team))
-    pos = result.trace_pos[:, trial]
-    for role in team.roles:
-        color = ROLE_COLORS.get(role.name)
-        for k, i in enumerate(range(role.agents.start, role.agents.stop)):
-            line = ax.plot(
-                pos[:, i, 0],
-                pos[:, i, 1],
-                lw=0.8,
-                color=color,
-                alpha=0.8,
-                label=role.name if k == 0 else None,
-            )[0]
-            ax.plot(*pos[-1, i], "o", ms=3, color=line.get_color())
+    trace = Trace.from_run(team, result, trial)
+    style = default_style()
+    fig = Figure(figsize=(10, 10 * figure_aspect(team.world.bounds) + 1.2), dpi=150)
+    ax = fig.subplots()
+    draw_arena(ax, trace.world)
+    draw_paths(ax, trace, style)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_title(f"{team.scenario.spec.name}: seed {result.seed}, trial {result.trials[trial]}")
-    ax.legend(loc="lower right", fontsize=8)
+    ax.set_title(trace.title)
+    handles = legend_handles(trace, style)
+    ax.legend(handles=handles, loc="lower right", fontsize=8, ncol=min(len(handles), 4))
     buf = io.BytesIO()
     fig.savefig(buf, format="png", bbox_inches="tight")
-    plt.close(fig)
     return buf.getvalue()
 
 

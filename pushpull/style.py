@@ -1,10 +1,12 @@
-"""How robots look in figures, animations and the replay page: a table keyed by (role, state).
+"""How robots look in every view (replay page, GIF/MP4, trace figures, trajectories.png, the
+FSA diagrams): one rule, colour by role and shade by state.
 
-The default table follows the paper's videos: every robot is yellow while in its anchored wander,
-the pusher is blue while it pauses and orange once it pursues, shills turn brown when they head
-for the goal and marks turn green once they follow the shills. A style file (YAML, the same
-shape as `DEFAULT_STYLE`) overrides entries; states that no entry names get a colour of their
-own, derived so that different state names never share one.
+Each role has a colour (pusher blue, shill brown, mark green); its states are shades of it, from
+a light tint for the mission's first state to the role's full colour for its last, so a robot's
+hue says what it is and its shade what it is doing, and its marker shape (mark circle, shill
+diamond, pusher square) tells roles apart in grey print too. A style file (YAML, the shape of
+`DEFAULT_STYLE`) can set a role's colour, a single state's exact colour, or a marker; roles
+without a colour get one of their own from `FALLBACK_COLORS`.
 """
 
 from __future__ import annotations
@@ -23,16 +25,13 @@ ANY_ROLE = "*"
 MARKERS = ("o", "s", "D", "^", "v")
 
 DEFAULT_STYLE: dict[str, Any] = {
-    "colors": {
-        ANY_ROLE: {"AnchoredWander": "#f2c500"},
-        "pusher": {"Pause": "#1f77b4", "PushToGoal": "#ff7f0e", "Done": "#7f7f7f"},
-        "shill": {"GoToGoal": "#8b4513"},
-        "mark": {"FollowShill": "#2ca02c"},
-    },
+    "roles": {"pusher": "#1f77b4", "shill": "#8b4513", "mark": "#2ca02c"},
+    "colors": {},
     "markers": {ANY_ROLE: "o", "mark": "o", "shill": "D", "pusher": "s"},
 }
+LIGHTEST = 0.55  # the first state's share of white mixed into the role's colour
 
-# Colours handed to states that the table does not name, in this order (then derived by hue).
+# Colours handed to roles that the table does not name, in this order (then derived by hue).
 FALLBACK_COLORS = (
     "#9467bd",
     "#17becf",
@@ -56,15 +55,28 @@ def to_hex(color: str) -> str:
     return _to_hex(color, keep_alpha=False)
 
 
+def shade(color: str, k: int, n: int) -> str:
+    """State k of n of a role coloured `color`: a tint (white mixed in) fading to the colour."""
+    from matplotlib.colors import to_rgb
+
+    white = LIGHTEST * (1 - k / (n - 1)) if n > 1 else 0.0
+    r, g, b = (c + (1 - c) * white for c in to_rgb(color))
+    return f"#{round(r * 255):02x}{round(g * 255):02x}{round(b * 255):02x}"
+
+
 @dataclass(frozen=True)
 class Style:
-    """Colours by (role, state) and marker shapes by role; `ANY_ROLE` entries apply to all roles."""
+    """Colours by role (states shaded), exact colours by (role, state), markers by role.
+
+    `ANY_ROLE` entries of `colors` and `markers` apply to all roles.
+    """
 
     colors: dict[str, dict[str, str]] = field(default_factory=dict)
     markers: dict[str, str] = field(default_factory=dict)
+    roles: dict[str, str] = field(default_factory=dict)
 
     def color(self, role: str, state: str) -> str | None:
-        """The table's colour for a role's state, or None when no entry names it."""
+        """The table's exact colour for a role's state, or None when no entry names it."""
         for key in (role, ANY_ROLE):
             if state in self.colors.get(key, {}):
                 return self.colors[key][state]
@@ -74,26 +86,26 @@ class Style:
         """The marker shape of a role's robots."""
         return self.markers.get(role, self.markers.get(ANY_ROLE, "o"))
 
+    def role_colors(self, roles: list[str]) -> dict[str, str]:
+        """Each role's colour: the table's, or one not used by another role."""
+        used = set(self.roles.values())
+        spare = (c for c in _fallback_colors() if c not in used)
+        return {r: self.roles[r] if r in self.roles else next(spare) for r in roles}
+
     def palette(self, states: dict[str, list[str]]) -> dict[str, dict[str, str]]:
         """A colour for every state of every role (role -> state -> '#rrggbb').
 
-        States the table does not name get colours not used elsewhere, one per state name, so a
-        state shared by several roles keeps one colour (as the anchored wander does).
+        A state's colour is its exact entry in `colors`, if any; otherwise its shade of the
+        role's colour, by its place in the mission (first lightest, last the full colour).
         """
-        out: dict[str, dict[str, str]] = {}
-        used = {c for table in self.colors.values() for c in table.values()}
-        derived: dict[str, str] = {}
-        spare = (c for c in _fallback_colors() if c not in used)
-        for role, names in states.items():
-            out[role] = {}
-            for s in names:
-                c = self.color(role, s)
-                if c is None:
-                    if s not in derived:
-                        derived[s] = next(spare)
-                    c = derived[s]
-                out[role][s] = c
-        return out
+        base = self.role_colors(list(states))
+        return {
+            role: {
+                s: self.color(role, s) or shade(base[role], k, len(names))
+                for k, s in enumerate(names)
+            }
+            for role, names in states.items()
+        }
 
 
 def _fallback_colors():
@@ -109,14 +121,27 @@ def _fallback_colors():
 def _check(doc: Located, problems: list[Problem]) -> dict[str, Any]:
     data = doc.data
     if not isinstance(data, dict):
-        problems.append(doc.problem((), "a style file must be a mapping with colors and markers"))
+        problems.append(
+            doc.problem((), "a style file must be a mapping with roles, colors and markers")
+        )
         return {}
-    out: dict[str, Any] = {"colors": {}, "markers": {}}
+    out: dict[str, Any] = {"roles": {}, "colors": {}, "markers": {}}
     for key in data:
         if key not in out:
             problems.append(
                 doc.problem((key,), f"unknown key '{key}'{did_you_mean(key, out)}", key=True)
             )
+    roles = data.get("roles", {})
+    if not isinstance(roles, dict):
+        problems.append(doc.problem(("roles",), "roles must map a role to its colour"))
+        roles = {}
+    for role, value in roles.items():
+        try:
+            if not isinstance(value, str):
+                raise ValueError
+            out["roles"][role] = to_hex(value)
+        except ValueError:
+            problems.append(doc.problem(("roles", role), _not_a_colour(value)))
     colors = data.get("colors", {})
     if not isinstance(colors, dict):
         problems.append(doc.problem(("colors",), "colors must map a role (or '*') to states"))
@@ -133,13 +158,7 @@ def _check(doc: Located, problems: list[Problem]) -> dict[str, Any]:
                     raise ValueError
                 out["colors"].setdefault(role, {})[state] = to_hex(value)
             except ValueError:
-                problems.append(
-                    doc.problem(
-                        ("colors", role, state),
-                        f"{value!r} is not a colour; use a name ('orange'), a hex code "
-                        "('#ff7f0e') or a grey level in quotes ('0.5')",
-                    )
-                )
+                problems.append(doc.problem(("colors", role, state), _not_a_colour(value)))
     markers = data.get("markers", {})
     if not isinstance(markers, dict):
         problems.append(doc.problem(("markers",), "markers must map a role (or '*') to a shape"))
@@ -157,11 +176,19 @@ def _check(doc: Located, problems: list[Problem]) -> dict[str, Any]:
     return out
 
 
+def _not_a_colour(value: Any) -> str:
+    return (
+        f"{value!r} is not a colour; use a name ('orange'), a hex code ('#ff7f0e') or a grey "
+        "level in quotes ('0.5')"
+    )
+
+
 def default_style() -> Style:
-    """The paper's colours."""
+    """The default look: pusher blue, shill brown, mark green, states as shades."""
     return Style(
         colors={r: dict(t) for r, t in DEFAULT_STYLE["colors"].items()},
         markers=dict(DEFAULT_STYLE["markers"]),
+        roles=dict(DEFAULT_STYLE["roles"]),
     )
 
 
@@ -177,7 +204,20 @@ def load_style(path: str | Path | None = None) -> Style:
     colors = style.colors
     for role, table in user["colors"].items():
         colors.setdefault(role, {}).update(table)
-    return Style(colors=colors, markers={**style.markers, **user["markers"]})
+    return Style(
+        colors=colors,
+        markers={**style.markers, **user["markers"]},
+        roles={**style.roles, **user["roles"]},
+    )
 
 
-__all__ = ["ANY_ROLE", "DEFAULT_STYLE", "MARKERS", "Style", "default_style", "load_style", "to_hex"]
+__all__ = [
+    "ANY_ROLE",
+    "DEFAULT_STYLE",
+    "MARKERS",
+    "Style",
+    "default_style",
+    "load_style",
+    "shade",
+    "to_hex",
+]

@@ -294,7 +294,7 @@ def figure_aspect(bounds) -> float:
     return min(max((ymax - ymin) / (xmax - xmin), ASPECT_RANGE[0]), ASPECT_RANGE[1])
 
 
-def draw_arena(ax, world: dict[str, Any]) -> None:
+def draw_arena(ax, world: dict[str, Any], fontsize: float = 8) -> None:
     """The arena, its labelled regions and its obstacles, on a matplotlib Axes."""
     from matplotlib.patches import Circle, Rectangle
 
@@ -306,7 +306,12 @@ def draw_arena(ax, world: dict[str, Any]) -> None:
         ax.add_patch(Circle(reg["center"], reg["radius"], fc="#e8e8e8", ec="0.55", lw=0.8))
         cx, cy = reg["center"]
         ax.annotate(
-            name, (cx, cy + reg["radius"]), ha="center", va="bottom", color="0.45", fontsize=8
+            name,
+            (cx, cy + reg["radius"]),
+            ha="center",
+            va="bottom",
+            color="0.4",
+            fontsize=fontsize,
         )
     for ob in world["obstacles"]:
         ax.add_patch(Circle(ob["center"], ob["radius"], fc="0.35", ec="black", lw=0.8))
@@ -338,6 +343,45 @@ def legend_handles(trace: Trace, style: Style) -> list:
     ]
 
 
+def path_order(trace: Trace) -> list[int]:
+    """Robots in the order their paths are drawn: the most numerous role first (underneath),
+    so that a lone pusher's or shill's path is not buried under the marks' that follow it."""
+    blocks = sorted(
+        ((b - a, a, b) for a, b in trace.world["roles"].values() if b > a), reverse=True
+    )
+    return [i for _, a, b in blocks for i in range(a, b)]
+
+
+def draw_paths(ax, trace: Trace, style: Style, colors: np.ndarray | None = None) -> None:
+    """Every robot's path, each stretch in its state's colour, start open and end filled."""
+    colors = trace.colors(style) if colors is None else colors
+    roles = trace.agent_roles
+    for z, i in enumerate(path_order(trace)):
+        p = trace.pos[:, i]
+        for a, b in state_runs(trace.state[:, i]):
+            ax.plot(
+                p[a : b + 1, 0],
+                p[a : b + 1, 1],
+                color=colors[a, i],
+                lw=1.3,
+                alpha=0.9,
+                solid_capstyle="round",
+                zorder=2 + z / 1000,
+            )
+        ax.plot(
+            *p[0], marker=style.marker(roles[i]), ms=5, mfc="white", mec="0.3", mew=0.7, zorder=3
+        )
+        ax.plot(
+            *p[-1],
+            marker=style.marker(roles[i]),
+            ms=7,
+            mfc=colors[-1, i],
+            mec="black",
+            mew=0.6,
+            zorder=4,
+        )
+
+
 def plot_trace(trace: Trace, style: Style | None = None):
     """A figure: paths over the arena coloured by FSA state, and each robot's state over time."""
     from matplotlib.figure import Figure
@@ -354,22 +398,7 @@ def plot_trace(trace: Trace, style: Style | None = None):
     fig = Figure(figsize=(width, arena_h + timeline_h + 1.6), layout="constrained")
     ax, tl = fig.subplots(2, 1, height_ratios=[arena_h, timeline_h])
     draw_arena(ax, world)
-    for i in range(n):
-        p = trace.pos[:, i]
-        for a, b in state_runs(trace.state[:, i]):
-            ax.plot(p[a : b + 1, 0], p[a : b + 1, 1], color=colors[a, i], lw=1.1, zorder=2)
-        ax.plot(
-            *p[0], marker=style.marker(roles[i]), ms=5, mfc="white", mec="0.3", mew=0.7, zorder=3
-        )
-        ax.plot(
-            *p[-1],
-            marker=style.marker(roles[i]),
-            ms=7,
-            mfc=colors[-1, i],
-            mec="black",
-            mew=0.6,
-            zorder=4,
-        )
+    draw_paths(ax, trace, style, colors)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title(trace.title or "trace")
@@ -429,6 +458,7 @@ __all__ = [
     "Trace",
     "check_figure_path",
     "draw_arena",
+    "draw_paths",
     "legend_handles",
     "plot_trace",
     "state_runs",

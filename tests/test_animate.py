@@ -16,8 +16,10 @@ from pushpull.errors import SpecError
 from pushpull.style import default_style, load_style
 from pushpull.traceplot import Trace
 
-# The paper's video colours, as the default style gives them.
-YELLOW, BLUE, ORANGE, BROWN, GREEN = "#f2c500", "#1f77b4", "#ff7f0e", "#8b4513", "#2ca02c"
+# The default colours: each role's hue, its first state a tint and its last the full colour.
+MARK_WANDER, MARK_FOLLOW = "#a0d4a0", "#2ca02c"
+SHILL_WANDER, SHILL_GO = "#cbab95", "#8b4513"
+PUSHER_PAUSE, PUSHER_PUSH, PUSHER_DONE = "#9ac2dd", "#5d9cc9", "#1f77b4"
 
 WORLD = {
     "bounds": [0.0, 0.0, 100.0, 40.0],
@@ -58,10 +60,10 @@ def known_trace() -> Trace:
 
 def expected_colors(t: int) -> list[str]:
     return [
-        GREEN if t >= 20 else YELLOW,
-        GREEN if t >= 25 else YELLOW,
-        BROWN if t >= 10 else YELLOW,
-        ORANGE if t >= 10 else BLUE,
+        MARK_FOLLOW if t >= 20 else MARK_WANDER,
+        MARK_FOLLOW if t >= 25 else MARK_WANDER,
+        SHILL_GO if t >= 10 else SHILL_WANDER,
+        PUSHER_PUSH if t >= 10 else PUSHER_PAUSE,
     ]
 
 
@@ -85,7 +87,7 @@ def test_frame_steps_cover_the_run_and_end_on_the_last_step():
         frame_steps(10, 0)
 
 
-def test_default_style_gives_the_paper_colours():
+def test_default_style_colours_by_role_with_states_as_shades():
     trace = known_trace()
     colors = trace.colors(default_style())
     for t in (0, 9, 10, 19, 20, 24, 25, 39):
@@ -135,7 +137,7 @@ def test_trails_draw_the_path_behind_each_robot_in_its_state_colour():
         trail = trails.frame(39)[row, col].astype(int)
         assert (ground >= 245).all()  # the empty arena
         r, g, b = trail
-        assert r > g > b and r - b > 60  # a faded orange: the pusher was pursuing then
+        assert b > g > r and b - r > 60  # the pusher's pursuing blue: it was pursuing then
         # Before the robot got there, there is no trail.
         assert (trails.frame(15)[row, col].astype(int) >= 245).all()
     finally:
@@ -177,23 +179,32 @@ def test_a_style_file_overrides_colours_and_markers(write):
     colors = known_trace().colors(style)
     assert colors[0, 3] == "#ff0000"
     assert colors[0, 0] == "#000080" and colors[0, 2] == "#000080"
-    assert colors[39, 3] == ORANGE  # the rest of the defaults stand
+    assert colors[39, 3] == PUSHER_PUSH  # the rest of the defaults stand
     assert style.marker("shill") == "^" and style.marker("pusher") == "s"
 
 
-def test_states_no_entry_names_get_distinct_colours():
+def test_roles_no_entry_names_get_colours_of_their_own():
     style = default_style()
     palette = style.palette(
-        {"scout": ["Search", "Report", "AnchoredWander"], "relay": ["Report", "Hold"]}
+        {"scout": ["Search", "Report", "AnchoredWander"], "relay": ["Report", "Hold"], "mark": []}
     )
-    assert palette["scout"]["AnchoredWander"] == YELLOW
-    derived = [palette["scout"]["Search"], palette["scout"]["Report"], palette["relay"]["Hold"]]
-    assert len(set(derived)) == 3
-    assert palette["relay"]["Report"] == palette["scout"]["Report"]  # one colour per state name
-    taken = {c for table in style.colors.values() for c in table.values()}
-    assert not set(derived) & taken
+    assert palette["scout"]["AnchoredWander"] == "#9467bd"  # a role's last state: its colour
+    assert palette["relay"]["Hold"] == "#17becf"
+    assert palette["relay"]["Report"] != palette["scout"]["Report"]  # the hue is the role's
+    everything = [c for table in palette.values() for c in table.values()]
+    assert len(set(everything)) == 5
+    assert not set(everything) & set(style.roles.values())
     many = style.palette({"r": [f"S{k}" for k in range(40)]})["r"]
     assert len(set(many.values())) == 40
+    roles = style.role_colors([f"role{k}" for k in range(30)])
+    assert len(set(roles.values())) == 30
+
+
+def test_a_style_file_sets_a_roles_colour_and_its_states_follow(write):
+    style = load_style(write("style.yaml", 'roles: {mark: "#ff0000"}\n'))
+    palette = style.palette(WORLD["states"])
+    assert palette["mark"] == {"AnchoredWander": "#ff8c8c", "FollowShill": "#ff0000"}
+    assert palette["pusher"]["PushToGoal"] == PUSHER_PUSH
 
 
 @pytest.mark.parametrize(
@@ -326,10 +337,10 @@ def test_the_style_example_in_the_docs_is_a_valid_style_file(root, tmp_path):
     (tmp_path / "style.yaml").write_text(block)
     style = load_style(tmp_path / "style.yaml")
     palette = style.palette(WORLD["states"])
-    assert palette["mark"]["AnchoredWander"] == "#ffd700"
-    assert palette["pusher"]["Pause"] == "#000080"
-    assert palette["pusher"]["PushToGoal"] == ORANGE  # 'C1' is matplotlib's orange
-    assert style.marker("shill") == "o"
+    assert palette["mark"] == {"AnchoredWander": "#f2c500", "FollowShill": "#2ca02c"}
+    assert palette["shill"] == {"AnchoredWander": "#f2c500", "GoToGoal": "#8b4513"}
+    assert palette["pusher"] == {"Pause": "#1f77b4", "PushToGoal": "#ffa500", "Done": "#808080"}
+    assert style.marker("shill") == "o" and style.marker("pusher") == "s"
 
 
 def test_a_role_without_robots_is_left_out(tmp_path):
@@ -340,3 +351,45 @@ def test_a_role_without_robots_is_left_out(tmp_path):
     assert "scout" not in trace.role_states()
     assert write_animation(trace, tmp_path / "x.gif", every=20) == 3
     assert write_animation(trace, tmp_path / "x.html", every=20) == 3
+
+
+def test_gif_text_is_at_least_11_pixels_tall(tmp_path):
+    """Every text of a frame (legend, counter, title, ticks, regions) is 11 pixels tall."""
+    trace = known_trace()
+    out = tmp_path / "run.gif"
+    write_animation(trace, out, every=20)
+    gif = Image.open(out)
+    picture = np.asarray(gif.convert("RGB")).astype(int)
+    anim = Animator(trace)
+    try:
+        from matplotlib.text import Text
+
+        anim.frame(0)  # the counter as the first frame shows it
+        renderer = anim.fig.canvas.get_renderer()
+        ticks = set()  # tick labels beyond the axes' limits are not drawn
+        for axis in (anim.ax.xaxis, anim.ax.yaxis):
+            lo, hi = sorted(axis.get_view_interval())
+            ticks |= {id(t.label1) for t in axis.get_major_ticks() if not lo <= t.get_loc() <= hi}
+        texts = [
+            t
+            for t in anim.fig.findobj(Text)
+            if t.get_text().strip() and t.get_visible() and id(t) not in ticks
+        ]
+        assert len(anim.legend.get_texts()) == 7
+        assert {"known", "step 0 / 39", "x (m)", "start", "mark FollowShill"} <= {
+            t.get_text() for t in texts
+        }
+        height = anim.size[1]
+        for text in texts:
+            box = text.get_window_extent(renderer)
+            top, bottom = int(height - box.y1), int(np.ceil(height - box.y0))
+            left, right = int(box.x0), int(np.ceil(box.x1))
+            ink = (picture[top:bottom, left:right] < 180).all(axis=2).any(axis=1)
+            rows = np.flatnonzero(ink)
+            assert len(rows), text.get_text()
+            assert text.get_fontsize() >= 11
+            # Capitals, digits and tall letters ink the height of the type (lower case less).
+            if any(c.isupper() or c.isdigit() or c in "bdhkl" for c in text.get_text()):
+                assert rows[-1] - rows[0] + 1 >= 11, (text.get_text(), rows[-1] - rows[0] + 1)
+    finally:
+        anim.close()

@@ -766,3 +766,60 @@ def test_a_single_state_mission_is_drawn(write, root):
         assert d.problems() == [] and list(d.nodes) == ["Only"]
         assert [e.kind for e in d.edges] == ["initial"]
     assert "[*] --> Only" in diagram_bytes(g, "mmd", Options())[0].decode()
+
+
+def _by_id(data: bytes) -> dict[str, ET.Element]:
+    tree = ET.fromstring(data)
+    return {g.get("id"): g for g in tree.iter("{http://www.w3.org/2000/svg}g") if g.get("id")}
+
+
+def _fill_of(group: ET.Element) -> str:
+    path = next(group.iter("{http://www.w3.org/2000/svg}path"))
+    return re.search(r"fill:\s*(#[0-9a-f]{6})", path.get("style", "")).group(1)
+
+
+def test_svg_names_states_and_edges_and_colors_fills_them_as_robots(team, paper):
+    from pushpull.style import default_style
+
+    plain = _by_id(diagram_bytes(paper["mark"], "svg", Options())[0])
+    assert {"state:AnchoredWander", "state:FollowShill", "state:FollowShill:inner"} <= set(plain)
+    assert "transition:AnchoredWander:FollowShill" in plain
+    assert _fill_of(plain["state:FollowShill"]) == "#eaf1fb"  # the diagram's own fill
+    colored = _by_id(diagram_bytes(team, "svg", Options(colors=True))[0])
+    palette = default_style().palette(
+        {
+            r: [team.nodes[n]["state"] for n in team if team.nodes[n]["role"] == r]
+            for r in ("mark", "shill", "pusher")
+        }
+    )
+    for n in team:
+        role, state = team.nodes[n]["role"], team.nodes[n]["state"]
+        assert _fill_of(colored[f"state:{n}"]) == palette[role][state], n
+    assert "transition:pusher.Pause:pusher.PushToGoal" in colored
+    gray = _by_id(diagram_bytes(team, "svg", Options(colors=True, grayscale=True))[0])
+    assert _fill_of(gray["state:mark.FollowShill"]) == "#ffffff"
+
+
+def test_diagram_colors_option(tmp_path, capsys, root):
+    out = tmp_path / "team.svg"
+    assert (
+        main(
+            [
+                "scenario",
+                "diagram",
+                str(root / "scenarios/default.yaml"),
+                "--colors",
+                "-o",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    assert _fill_of(_by_id(out.read_bytes())["state:mark.FollowShill"]) == "#2ca02c"
+    style = tmp_path / "style.yaml"
+    style.write_text('roles: {mark: "#ff0000"}\n')
+    args = ["scenario", "diagram", str(root / "scenarios/default.yaml"), "-o", str(out)]
+    assert main([*args, "--colors", "--style", str(style)]) == 0
+    assert _fill_of(_by_id(out.read_bytes())["state:mark.FollowShill"]) == "#ff0000"
+    assert main([*args, "--style", str(style)]) == 2
+    assert "add --colors" in capsys.readouterr().err

@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 import pytest
-from test_animate import STEPS, expected_colors, known_trace
+from test_animate import PUSHER_PAUSE, STEPS, expected_colors, known_trace
 
 from pushpull.animate import frame_steps, write_animation
 from pushpull.replay import render_replay, replay_data
@@ -252,7 +252,7 @@ def test_the_data_block_holds_every_shown_step():
     assert data["steps"] == frame_steps(STEPS, 3)
     assert len(data["pos"]) == len(data["steps"]) * 4 * 2
     assert len(data["state"]) == len(data["steps"]) * 4
-    assert data["colors"]["pusher"]["Pause"] == "#1f77b4"
+    assert data["colors"]["pusher"]["Pause"] == PUSHER_PAUSE
 
 
 def test_it_loads_without_console_errors_and_draws(page):
@@ -336,11 +336,11 @@ def test_trails_and_every_n_pages_work_too(page, tmp_path):
     assert (
         page.js("document.getElementById('step').textContent") == f"step {STEPS - 1} / {STEPS - 1}"
     )
-    # The trail: the pusher's path at step 21 is drawn in PushToGoal orange, faded.
+    # The trail: the pusher's path at step 21 is drawn in its PushToGoal blue.
     trace = known_trace()
     x, y = trace.pos[21, 3]
     spot = page.js(f"replay.project({x}, {y})")
     r, g, b = (int(pixel_at(page, spot["x"], spot["y"])[k : k + 2], 16) for k in (1, 3, 5))
-    assert r > g > b
+    assert b > g > r
     assert page.errors() == []
     page.open(page.url)

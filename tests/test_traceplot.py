@@ -73,11 +73,11 @@ def test_the_figure_has_paths_and_a_state_timeline_in_state_colours():
     fig = plot_trace(trace)
     try:
         arena, timeline = fig.axes
-        # One path piece per stretch in one state; the pusher's two pieces are blue, then orange.
+        # One path piece per stretch in one state; the pusher's: pale blue, then its blue.
         lines = [ln for ln in arena.lines if len(ln.get_xdata()) > 1]
         assert len(lines) == sum(len(state_runs(trace.state[:, i])) for i in range(4))
         pusher = [to_hex(ln.get_color()) for ln in lines if ln.get_ydata()[0] == 24.0]
-        assert pusher == ["#1f77b4", "#ff7f0e"]
+        assert pusher == ["#9ac2dd", "#5d9cc9"]
         # Timeline rows, top to bottom: robot 0 first; each bar in its state's colour.
         bars = timeline.collections
         assert len(bars) == 4

@@ -22,7 +22,28 @@ def draw(g: nx.DiGraph, options: Options | None = None) -> Drawing:
         d = LAYOUT_FUNCS[options.layout](g, style, direction)
     if options.title:
         add_title(d, options.title)
+    if options.colors and not options.grayscale:
+        d.fills, d.frames = robot_colors(g, options.look)
     return d
+
+
+def robot_colors(g: nx.DiGraph, look=None) -> tuple[dict[str, str], dict[str, str]]:
+    """Each node's fill and each role's colour under the one colour rule of pushpull.style."""
+    from pushpull.style import default_style
+
+    look = look or default_style()
+    if g.graph["kind"] == "team":
+        roles = {
+            r: [g.nodes[n]["state"] for n in g if g.nodes[n]["role"] == r] for r in g.graph["roles"]
+        }
+        palette = look.palette(roles)
+        fills = {n: palette[g.nodes[n]["role"]][g.nodes[n]["state"]] for n in g}
+    else:
+        role = g.graph["role"]
+        palette = look.palette({role: [g.nodes[n]["state"] for n in g]})
+        fills = {n: palette[role][g.nodes[n]["state"]] for n in g}
+        roles = {role: []}
+    return fills, look.role_colors(list(roles))
 
 
 def add_title(d: Drawing, text: str) -> None:

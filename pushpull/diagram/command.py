@@ -31,6 +31,13 @@ def add_arguments(p: argparse.ArgumentParser, kind: str) -> None:
     p.add_argument("--title", help="a title above the diagram (none by default: papers caption)")
     p.add_argument("--grayscale", action="store_true", help="black, white and grey only")
     p.add_argument(
+        "--colors",
+        action="store_true",
+        help="fill states in the colours robots have in that state in the replay, animations "
+        "and trace figures (hue by role, shade by state)",
+    )
+    p.add_argument("--style", help="with --colors: a style file of role and state colours")
+    p.add_argument(
         "--shape", choices=SHAPES, default="ellipse", help="outline of a state (ellipse)"
     )
     p.add_argument(
@@ -72,6 +79,11 @@ def run(args: argparse.Namespace) -> int:
     problem = _font_problem(args.font)
     if problem:
         return _fail(problem)
+    if args.style and not args.colors:
+        return _fail("--style sets the colours of --colors: add --colors")
+    from pushpull.style import load_style
+
+    look = load_style(args.style) if args.colors else None
     if args.kind == "mission":
         if args.scenario:
             from pushpull.compile import compile_team
@@ -95,6 +107,8 @@ def run(args: argparse.Namespace) -> int:
         font_size=args.font_size,
         font=args.font,
         dpi=args.dpi,
+        colors=args.colors,
+        look=look,
     )
     d = write_diagram(g, out, options)
     if d is None:

@@ -72,6 +72,7 @@ def _draw(ax, d: Drawing) -> None:
     lw = st.line_width
     for p in d.panels:
         x0, y0, x1, y1 = p.rect
+        frame = d.frames.get(p.title.lines[0])
         ax.add_patch(
             FancyBboxPatch(
                 (x0, y0),
@@ -79,8 +80,8 @@ def _draw(ax, d: Drawing) -> None:
                 y1 - y0,
                 boxstyle="round,pad=0,rounding_size=5",
                 fc=col["panel_fill"],
-                ec=col["panel"],
-                lw=0.6,
+                ec=frame or col["panel"],
+                lw=1.2 if frame else 0.6,
                 zorder=0,
             )
         )
@@ -91,13 +92,17 @@ def _draw(ax, d: Drawing) -> None:
         patch = PathPatch(_path(segs), fc="none", ec=color, lw=lw, capstyle="butt", zorder=2)
         if e.kind == "watch":
             patch.set_linestyle((0, (3.0, 2.0)))
+        # ids, so that a page can find an edge or a state in the SVG (the replay lights them)
+        patch.set_gid(f"{e.kind}:{e.source}:{e.target}")
         ax.add_patch(patch)
-        ax.add_patch(Polygon(head, closed=True, fc=color, ec="none", zorder=2))
+        tip = ax.add_patch(Polygon(head, closed=True, fc=color, ec="none", zorder=2))
+        tip.set_gid(f"{e.kind}:{e.source}:{e.target}:head")
         if e.label is not None:
             _text(ax, e.label, col["label"])
-    for n in d.nodes.values():
+    for key, n in d.nodes.items():
+        fill = d.fills.get(key, col["fill"])
         # a final state gets a second outline inside the first, the gap filled like the state
-        for inset in [0.0, DOUBLE_GAP] if n.final else [0.0]:
+        for k, inset in enumerate([0.0, DOUBLE_GAP] if n.final else [0.0]):
             w, h = n.w - 2 * inset, n.h - 2 * inset
             if n.shape == "box":
                 patch = FancyBboxPatch(
@@ -105,13 +110,14 @@ def _draw(ax, d: Drawing) -> None:
                     w,
                     h,
                     boxstyle=f"round,pad=0,rounding_size={max(1.0, 4.0 - inset)}",
-                    fc=col["fill"],
+                    fc=fill,
                     ec=col["stroke"],
                     lw=lw,
                     zorder=3,
                 )
             else:
-                patch = Ellipse((n.x, n.y), w, h, fc=col["fill"], ec=col["stroke"], lw=lw, zorder=3)
+                patch = Ellipse((n.x, n.y), w, h, fc=fill, ec=col["stroke"], lw=lw, zorder=3)
+            patch.set_gid(f"state:{key}" + (":inner" if k else ""))
             ax.add_patch(patch)
         rule = rule_offset(n, st)
         if rule is not None:
@@ -124,6 +130,7 @@ def _draw(ax, d: Drawing) -> None:
                 zorder=4,
                 solid_capstyle="butt",
             )
+        ink = _ink_on(fill, col["text"])
         for it in node_text(n, st):
             ax.text(
                 n.x + it.dx,
@@ -134,11 +141,20 @@ def _draw(ax, d: Drawing) -> None:
                 fontsize=it.size,
                 fontweight=it.weight,
                 fontstyle=it.style,
-                color=col["text"],
+                color=ink,
                 zorder=5,
             )
+            ax.texts[-1].set_gid(f"state:{key}:text")
     if d.title is not None:
         _text(ax, d.title, col["text"], weight="bold")
+
+
+def _ink_on(fill: str, dark: str) -> str:
+    """Text colour for a state's fill: the style's dark text, or white on a dark fill."""
+    from matplotlib.colors import to_rgb
+
+    r, g, b = to_rgb(fill)
+    return "#FFFFFF" if 0.2126 * r + 0.7152 * g + 0.0722 * b < 0.4 else dark
 
 
 def _text(ax, lab: Label, color: str, weight: str = "normal") -> None:

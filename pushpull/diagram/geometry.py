@@ -219,6 +219,8 @@ class Drawing:
     panels: list[Panel] = field(default_factory=list)
     title: Label | None = None
     margin: float = 4.0
+    fills: dict[str, str] = field(default_factory=dict)  # node -> fill, over the style's
+    frames: dict[str, str] = field(default_factory=dict)  # role -> its panel's frame colour
 
     def labels(self) -> list[tuple[str, Label]]:
         out = [(f"{e.source}->{e.target}", e.label) for e in self.edges if e.label is not None]

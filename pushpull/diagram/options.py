@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from pushpull.diagram.geometry import Style
 
@@ -38,6 +38,8 @@ class Options:
     font_size: float = 9.0  # state names; labels are 1 pt smaller
     font: str = "DejaVu Sans"
     dpi: int = 300  # PNG only
+    colors: bool = False  # fill states in the robots' colours (pushpull.style), frame roles
+    look: Any = None  # the pushpull.style.Style for `colors` (None: the default)
 
     def style(self) -> Style:
         return Style(
