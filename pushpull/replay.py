@@ -7,6 +7,7 @@ network. It can be mailed or attached as it is.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -14,8 +15,12 @@ import numpy as np
 
 from pushpull.style import Style, default_style
 from pushpull.traceplot import Trace
+from pushpull.vectors import SUM_COLOR, term_colors
 
 TEMPLATES = Path(__file__).parent / "templates" / "replay"
+
+
+VECTOR_UNIT = 1000  # vectors are stored in thousandths (integers keep the file small)
 
 
 def replay_data(trace: Trace, every: int = 1, style: Style | None = None) -> dict[str, Any]:
@@ -23,7 +28,7 @@ def replay_data(trace: Trace, every: int = 1, style: Style | None = None) -> dic
 
     `pos` is flat: frame k, agent i, coordinate c at `pos[(k * n + i) * 2 + c]`, in centimetres
     (integers keep the file small); `state` is flat too, `state[k * n + i]` indexing the role's
-    states.
+    states. `vectors` (None when the run recorded none) is described in `vector_data`.
     """
     from pushpull.animate import frame_steps
 
@@ -43,7 +48,69 @@ def replay_data(trace: Trace, every: int = 1, style: Style | None = None) -> dic
         "n_agents": trace.n_agents,
         "pos": pos.ravel().tolist(),
         "state": trace.state[steps].ravel().tolist(),
+        "initial": {r: fsa["graph"]["initial"] for r, fsa in trace.world.get("fsa", {}).items()},
+        "vectors": vector_data(trace, steps),
     }
+
+
+def vector_data(trace: Trace, steps: list[int]) -> dict[str, Any] | None:
+    """The recorded robots' vectors at the shown steps, only the terms that their state sums.
+
+    `terms[role][assemblage]` lists [label, colour] of the assemblage's terms; for recorded
+    robot i, `values[i]` runs frame by frame through the terms of the assemblage its state
+    runs at that frame, x then y, in thousandths; `total[i]` holds the sum's x and y per frame.
+    """
+    v = trace.vectors
+    if v is None:
+        return None
+    colors = term_colors(v.terms)
+    terms: dict[str, dict[str, list]] = {}
+    for t in v.terms:
+        terms.setdefault(t.role, {}).setdefault(t.assemblage, []).append([t.label, colors[t.label]])
+    roles = trace.agent_roles
+    states = trace.world["states"]
+    values: dict[str, list[int]] = {}
+    total: dict[str, list[int]] = {}
+    for r, agent in enumerate(v.agents.tolist()):
+        role = roles[agent]
+        cols = {s: v.columns(role, s) for s in states[role]}
+        flat = [
+            v.values[t, r, cols[states[role][int(trace.state[t, agent])]]].ravel() for t in steps
+        ]
+        joined = np.concatenate(flat) if flat else np.zeros(0)
+        values[str(agent)] = np.round(joined * VECTOR_UNIT).astype(np.int64).tolist()
+        total[str(agent)] = (
+            np.round(v.total[steps, r] * VECTOR_UNIT).astype(np.int64).ravel().tolist()
+        )
+    return {
+        "unit": VECTOR_UNIT,
+        "agents": v.agents.tolist(),
+        "assemblages": v.assemblages,
+        "terms": terms,
+        "values": values,
+        "total": total,
+        "sum_color": SUM_COLOR,
+    }
+
+
+def fsa_svgs(trace: Trace, style: Style) -> dict[str, str]:
+    """Each role's mission drawn by the diagram module, in the robots' colours, as SVG text."""
+    from pushpull.diagram import Options, diagram_bytes
+    from pushpull.diagram.graph import graph_from_data
+
+    out = {}
+    for role, fsa in trace.world.get("fsa", {}).items():
+        if role not in trace.role_states():
+            continue
+        svg, _ = diagram_bytes(graph_from_data(fsa), "svg", Options(colors=True, look=style))
+        text = svg.decode("utf-8")
+        text = text[text.index("<svg") :]  # inline: no XML prologue or doctype
+        # One page holds every role's SVG: give each its own ids (states, edges, clip paths).
+        prefix = f"fsa-{role}-"
+        text = re.sub(r'\bid="', f'id="{prefix}', text)
+        text = text.replace("url(#", f"url(#{prefix}").replace('href="#', f'href="#{prefix}')
+        out[role] = text
+    return out
 
 
 def render_replay(trace: Trace, every: int = 1, style: Style | None = None) -> str:
@@ -58,9 +125,11 @@ def render_replay(trace: Trace, every: int = 1, style: Style | None = None) -> s
         keep_trailing_newline=True,
     )
     template = env.get_template("replay.html.j2")
+    style = style or default_style()
     return template.render(
         title=trace.title or "pushpull replay",
         data=replay_data(trace, every, style),
+        fsa={role: Markup(svg) for role, svg in fsa_svgs(trace, style).items()},
         script=Markup((TEMPLATES / "replay.js").read_text(encoding="utf-8")),
         css=Markup((TEMPLATES / "replay.css").read_text(encoding="utf-8")),
     )

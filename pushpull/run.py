@@ -143,4 +143,13 @@ def world_info(team: Team) -> dict[str, Any]:
         ],
         "roles": {k: [s.start, s.stop] for k, s in w.roles.items()},
         "states": {r.name: r.state_names for r in team.roles},
+        "fsa": {r.name: fsa_data(r) for r in team.roles},
     }
+
+
+def fsa_data(role) -> dict[str, Any]:
+    """A role's FSA as the diagram module's graph in JSON form, so that the replay page can
+    draw it from the run's files alone (pushpull.diagram.graph.graph_from_data reads it)."""
+    from pushpull.diagram.graph import graph_data, mission_graph
+
+    return graph_data(mission_graph(role.mission, triggers=[t.trigger for t in role.transitions]))

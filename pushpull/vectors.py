@@ -31,6 +31,23 @@ from pushpull.reading import DATA_LIMIT, read_bytes
 
 FILE = "vectors.npz"
 FORMAT = 1
+# Arrow colours by term label (the same in the replay page and `trace plot --vectors`): apart
+# from the role colours of pushpull.style, and told apart by colour-blind readers first.
+TERM_COLORS = (
+    "#e69f00",
+    "#56b4e9",
+    "#cc79a7",
+    "#7f7f7f",
+    "#d55e00",
+    "#0072b2",
+    "#009e73",
+    "#9467bd",
+    "#bcbd22",
+    "#17becf",
+    "#e377c2",
+    "#8c564b",
+)
+SUM_COLOR = "#111111"
 
 
 @dataclass(frozen=True)
@@ -58,6 +75,16 @@ def team_terms(team) -> list[Term]:
                 seen[label] = seen.get(label, 0) + 1
                 unique = label if seen[label] == 1 else f"{label}#{seen[label]}"
                 out.append(Term(role.name, asm.name, unique, beh.name, float(gain)))
+    return out
+
+
+def term_colors(terms: Sequence[Term]) -> dict[str, str]:
+    """A colour for each term label, in order of first use (one label, one colour everywhere)."""
+    out: dict[str, str] = {}
+    for t in terms:
+        if t.label not in out:
+            k = len(out)
+            out[t.label] = TERM_COLORS[k % len(TERM_COLORS)]
     return out
 
 
@@ -218,4 +245,5 @@ __all__ = [
     "parse_robots",
     "team_assemblages",
     "team_terms",
+    "term_colors",
 ]

@@ -18,6 +18,7 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from test_animate import PUSHER_PAUSE, STEPS, expected_colors, known_trace
 
@@ -310,7 +311,7 @@ def test_the_selected_robot_shows_its_current_fsa_state(page):
     assert page.js("document.getElementById('agent').value") == "3"
     page.screenshot(page.folder / "selected.png")
     page.js("replay.select(-1)")
-    assert page.js("document.getElementById('fsa').hidden") is True
+    assert page.js("document.getElementById('panels').hidden") is True
 
 
 def test_play_advances_and_stops_at_the_end(page):
@@ -344,3 +345,252 @@ def test_trails_and_every_n_pages_work_too(page, tmp_path):
     assert b > g > r
     assert page.errors() == []
     page.open(page.url)
+
+
+# --- The paper's default run, with every robot's vectors: why a mark moved, step by step.
+
+ROOT = Path(__file__).resolve().parent.parent
+ACCENT = "rgb(214, 39, 40)"  # the page's colour for the lit state and the last transition
+
+
+@pytest.fixture(scope="module")
+def paper(tmp_path_factory):
+    """The default run's trace (vectors of all robots) and its page loaded in Chromium."""
+    from pushpull.run import scenario_with_mission, simulate
+    from pushpull.traceplot import Trace
+
+    exe = _chromium()
+    scenario = scenario_with_mission(ROOT / "missions" / "mark.yaml", None)
+    team, result = simulate(scenario, record=True, vectors=list(range(team_size(scenario))))
+    trace = Trace.from_run(team, result)
+    folder = tmp_path_factory.mktemp("paper")
+    html = folder / "paper.html"
+    write_animation(trace, html)
+    browser = Browser(exe, folder / "profile")
+    try:
+        browser.open(html.as_uri())
+        browser.js("new Promise((ok) => requestAnimationFrame(() => ok(true)))")
+        browser.trace = trace
+        browser.folder = folder
+        yield browser
+    finally:
+        browser.close()
+
+
+def team_size(scenario) -> int:
+    return sum(rs.count for rs in scenario.spec.team.values())
+
+
+def first_step_in(trace, agent: int, state: str) -> int:
+    names = [trace.state_name(t, agent) for t in range(trace.n_steps)]
+    return names.index(state)
+
+
+def click_robot(page: Browser, i: int) -> None:
+    left, top = canvas_origin(page)
+    where = page.js(f"replay.where({i})")
+    page.mouse("mousePressed", left + where["x"], top + where["y"])
+    page.mouse("mouseReleased", left + where["x"], top + where["y"])
+
+
+def key(page: Browser, name: str) -> None:
+    page.call("Input.dispatchKeyEvent", session=True, type="keyDown", key=name, code=name)
+    page.call("Input.dispatchKeyEvent", session=True, type="keyUp", key=name, code=name)
+
+
+def rgb_of(css: str) -> tuple[int, int, int]:
+    h = css.lstrip("#")
+    return tuple(int(h[k : k + 2], 16) for k in (0, 2, 4))
+
+
+def test_a_following_mark_shows_its_behaviours_vectors_and_its_lit_fsa(paper):
+    trace = paper.trace
+    mark = 0
+    start = first_step_in(trace, mark, "FollowShill")
+    t = start + 300  # well into its following
+    assert trace.state_name(t, mark) == "FollowShill"
+    scrub_to(paper, t - 1)
+    click_robot(paper, mark)
+    key(paper, "ArrowRight")  # step one frame on
+    assert paper.js("replay.step") == t
+    assert paper.js("replay.state(0)") == "FollowShill"
+    assert paper.js("document.getElementById('selected-text').textContent") == (
+        f"Robot 0 (mark): FollowShill, since step {start}."
+    )
+    # The bars: one row per term of the FollowShill assemblage, and the sum.
+    rows = paper.js(
+        "[...document.querySelectorAll('#bars tr')].map((r) => [r.dataset.label,"
+        " [...r.cells].map((c) => c.textContent)])"
+    )
+    labels = [label for label, _ in rows]
+    assert labels == [
+        "FollowShill",
+        "Repel(pusher)",
+        "AvoidObstacle",
+        "Repel(robots)",
+        "Wander",
+        "sum",
+    ]
+    # The page's numbers are the recorded ones.
+    v = trace.vectors
+    cols = v.columns("mark", "FollowShill")
+    want = v.values[t, v.row(mark), cols]
+    shown = paper.js("replay.vectors(0)")
+    got = np.array([[term["x"], term["y"]] for term in shown["terms"]])
+    assert np.allclose(got, want, atol=1.5e-3)
+    assert np.allclose([shown["sum"]["x"], shown["sum"]["y"]], v.total[t, v.row(mark)], atol=1.5e-3)
+    mags = np.hypot(want[:, 0], want[:, 1])
+    for (label, cells), m, share in zip(rows, mags, mags / mags.sum(), strict=False):
+        assert float(cells[2]) == pytest.approx(m, abs=2e-3), label
+        assert cells[3] == f"{round(100 * share)}%", label
+    assert mags[0] > 0 and mags[4] > 0  # FollowShill pulls, Wander always pushes
+    # One arrow per non-zero term on the arena, plus the sum, each along its vector in its colour.
+    arrows = paper.js("replay.arrows()")
+    nonzero = [term["label"] for term in shown["terms"] if term["magnitude"] > 0]
+    assert [a["label"] for a in arrows] == [*nonzero, "sum"]
+    for a in arrows:
+        term = next(x for x in [*shown["terms"], shown["sum"]] if x["label"] == a["label"])
+        drawn = np.arctan2(-(a["y1"] - a["y0"]), a["x1"] - a["x0"])
+        assert abs(np.angle(np.exp(1j * (drawn - np.arctan2(term["y"], term["x"]))))) < 0.02
+        assert a["color"] == term["color"]
+    # The sum is drawn last, on top: its shaft shows its colour.
+    s = arrows[-1]
+    x, y = s["x0"] + 0.6 * (s["x1"] - s["x0"]), s["y0"] + 0.6 * (s["y1"] - s["y0"])
+    got = rgb_of(pixel_at(paper, x, y))
+    assert max(abs(g - w) for g, w in zip(got, rgb_of(s["color"]), strict=True)) < 40
+    # The FSA: the mark's diagram, FollowShill lit, the transition into it marked.
+    assert paper.js("document.querySelector('.fsa-svg[data-role=mark]').hidden") is False
+    assert paper.js("document.querySelector('.fsa-svg[data-role=shill]').hidden") is True
+    lit = paper.js("replay.fsaLit()")
+    assert lit == {
+        "states": ["state:FollowShill", "state:FollowShill:inner"],
+        "transitions": ["transition:AnchoredWander:FollowShill"],
+    }
+    stroke = paper.js(
+        "getComputedStyle(document.querySelector('#fsa-mark-state\\\\:FollowShill path')).stroke"
+    )
+    assert stroke == ACCENT
+    other = paper.js(
+        "getComputedStyle(document.querySelector('#fsa-mark-state\\\\:AnchoredWander path')).stroke"
+    )
+    assert other != ACCENT
+    paper.screenshot(paper.folder / "following.png")
+    assert paper.errors() == []
+
+
+def test_before_it_follows_the_mark_sums_its_anchored_wander(paper):
+    trace = paper.trace
+    start = first_step_in(trace, 0, "FollowShill")
+    scrub_to(paper, start - 1)
+    paper.js("replay.select(0)")
+    rows = paper.js("[...document.querySelectorAll('#bars tr')].map((r) => r.dataset.label)")
+    assert rows == ["StayNear", "AvoidObstacle", "Repel(robots)", "Wander", "sum"]
+    assert paper.js("replay.fsaLit()") == {
+        "states": ["state:AnchoredWander"],
+        "transitions": ["initial::AnchoredWander"],
+    }
+    # Clicking FollowShill in the diagram jumps to the step the mark enters it.
+    paper.js(
+        "document.querySelector('#fsa-mark-state\\\\:FollowShill')"
+        ".dispatchEvent(new MouseEvent('click', {bubbles: true}))"
+    )
+    assert paper.js("replay.step") == start
+    assert paper.js("replay.state(0)") == "FollowShill"
+    # A state the robot never enters again says so and stays put.
+    assert paper.js("replay.enter('AnchoredWander')") is True  # from the start: step 0
+    assert paper.js("replay.step") == 0
+    assert paper.errors() == []
+
+
+def test_a_robot_without_recorded_vectors_says_so(page):
+    page.js("replay.select(1)")
+    assert page.js("replay.vectors(1)") is None
+    assert "recorded no vectors" in page.js("document.getElementById('vec-note').textContent")
+    assert page.js("replay.arrows()") == []
+    page.js("replay.select(-1)")
+
+
+def test_a_two_step_visit_shows_in_the_timeline_and_names_itself_on_hover(page, tmp_path):
+    trace = known_trace()
+    long = 1000
+    trace.pos = np.repeat(trace.pos[:1], long, axis=0)
+    trace.state = np.zeros((long, 4), dtype=np.int64)
+    trace.state[500:502, 3] = 1  # the pusher pursues for two steps of a thousand
+    trace.state[502:, 3] = 2
+    html = tmp_path / "short.html"
+    write_animation(trace, html)
+    page.open(html.as_uri())
+    page.js("replay.select(3)")
+    page.js("document.getElementById('timeline').scrollIntoView()")
+    box = page.js(
+        "(() => { const b = document.getElementById('timeline').getBoundingClientRect();"
+        " return [b.left, b.top, b.width, b.height]; })()"
+    )
+    left, top, width, height = box
+    x = left + width * 500 / long
+    colour = page.js("replay.color(3)")
+    page.js("replay.setFrame(501)")
+    assert page.js("replay.color(3)") != colour
+    push = page.js("replay.color(3)")
+    page.js("replay.setFrame(0)")  # the frame cursor away from the visit
+    shown = page.js(
+        f"""(() => {{
+          const c = document.getElementById("timeline");
+          const k = c.width / c.clientWidth;
+          const row = c.getContext("2d").getImageData(0, Math.round({height / 2} * k), c.width, 1).data;
+          const want = [{", ".join(str(v) for v in rgb_of(push))}];
+          let n = 0;
+          for (let p = 0; p < c.width; p++)
+            if ([0, 1, 2].every((j) => Math.abs(row[4 * p + j] - want[j]) < 6)) n++;
+          return n / k;
+        }})()"""
+    )
+    assert shown >= 3.5  # CSS pixels; its share of the steps alone would be 0.002 of the strip
+    page.mouse("mouseMoved", x + 1, top + height / 2)
+    assert page.js("document.getElementById('tltip').hidden") is False
+    assert page.js("document.getElementById('tltip').textContent") == (
+        "PushToGoal · steps 500–501 (2 steps)"
+    )
+    assert page.errors() == []
+    page.open(page.url)
+
+
+@pytest.mark.parametrize(("width", "height"), [(1400, 900), (900, 700)])
+def test_the_arena_takes_the_pages_width_at_its_aspect(paper, width, height, tmp_path):
+    from PIL import Image
+
+    paper.call(
+        "Emulation.setDeviceMetricsOverride",
+        session=True,
+        width=width,
+        height=height,
+        deviceScaleFactor=1,
+        mobile=False,
+    )
+    try:
+        paper.js("new Promise((ok) => setTimeout(() => requestAnimationFrame(() => ok(true)), 50))")
+        paper.js("replay.select(0)")
+        shot = tmp_path / f"page-{width}.png"
+        paper.screenshot(shot)
+        picture = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+        assert picture.shape[:2] == (height, width)
+        # The arena's drawn floor (#fbfbf8) spans the page's width, and keeps the world's aspect.
+        floor = np.abs(picture - [0xFB, 0xFB, 0xF8]).max(axis=2) <= 1
+        cols = np.flatnonzero(floor.sum(axis=0) > 20)
+        rows = np.flatnonzero(floor[:, width // 2])
+        rows = rows[: np.argmax(np.diff(rows, append=rows[-1] + 2) > 1) + 1]  # the first block
+        arena_w, arena_h = cols[-1] - cols[0] + 1, rows[-1] - rows[0] + 1
+        xmin, ymin, xmax, ymax = paper.trace.world["bounds"]
+        assert arena_w / width > 0.9
+        assert arena_h / arena_w == pytest.approx((ymax - ymin) / (xmax - xmin), abs=0.02)
+        # Below it, the selected robot's panels, not blank page: the FSA and the vectors start
+        # within the first screen.
+        panels = paper.js(
+            "['fsa-panel', 'vec-panel', 'bar-panel'].map((id) =>"
+            " document.getElementById(id).getBoundingClientRect().top)"
+        )
+        assert all(rows[-1] < top < height for top in panels), panels
+        blank = (picture.min(axis=2) >= 250).all(axis=1).mean()
+        assert blank < 0.3, blank
+    finally:
+        paper.call("Emulation.clearDeviceMetricsOverride", session=True)

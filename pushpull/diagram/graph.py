@@ -13,7 +13,7 @@ from another role's watched state to the source state of each transition whose t
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import networkx as nx
 from pydantic import BaseModel
@@ -136,6 +136,31 @@ def mission_graph(
             f"({p}) {s}" if numbered else s
             for p, s in zip(e["priorities"], e["triggers"], strict=True)
         )
+    return g
+
+
+def graph_data(g: nx.DiGraph) -> dict[str, Any]:
+    """A mission or team graph as JSON-ready data: graph, nodes and edges with their attributes."""
+    return {
+        "graph": dict(g.graph),
+        "nodes": [{"id": n, **a} for n, a in g.nodes(data=True)],
+        "edges": [{"source": u, "target": v, **a} for u, v, a in g.edges(data=True)],
+    }
+
+
+def graph_from_data(data: dict[str, Any]) -> nx.DiGraph:
+    """The graph `graph_data` described (pairs read back from JSON lists become tuples)."""
+    g = nx.DiGraph(**data["graph"])
+    for n in data["nodes"]:
+        attrs = {k: v for k, v in n.items() if k != "id"}
+        if "behaviors" in attrs:
+            attrs["behaviors"] = [tuple(b) for b in attrs["behaviors"]]
+        g.add_node(n["id"], **attrs)
+    for e in data["edges"]:
+        attrs = {k: v for k, v in e.items() if k not in ("source", "target")}
+        if "watches" in attrs:
+            attrs["watches"] = [tuple(w) for w in attrs["watches"]]
+        g.add_edge(e["source"], e["target"], **attrs)
     return g
 
 

@@ -20,7 +20,16 @@
   const agentSelect = $("agent");
   const selectedText = $("selected-text");
   const fsaList = $("fsa");
+  const fsaNote = $("fsa-note");
+  const panels = $("panels");
+  const vecView = $("vecview");
+  const bars = $("bars").tBodies[0];
+  const vecNote = $("vec-note");
   const timeline = $("timeline");
+  const tlTip = $("tltip");
+  const vectors = data.vectors;
+  const fsaViews = {};
+  for (const el of document.querySelectorAll(".fsa-svg")) fsaViews[el.dataset.role] = el;
 
   const PAD = 12;
   let scale = 1;
@@ -33,6 +42,7 @@
   let lastTime = null;
   let selected = -1;
   let hovered = -1;
+  let arenaArrows = []; // the arrows drawn on the arena for the selected robot, for scripts
 
   const stateName = (k, i) => world.states[data.roles[i]][data.state[k * n + i]];
   const colorOf = (k, i) => data.colors[data.roles[i]][stateName(k, i)];
@@ -56,14 +66,75 @@
     runs.push(mine);
   }
 
+  // Trails are drawn role by role, the most numerous role first (underneath), so that the
+  // marks following a shill do not bury the shill's trail.
+  const trailOrder = Object.values(world.roles)
+    .filter(([a, b]) => b > a)
+    .sort((p, q) => q[1] - q[0] - (p[1] - p[0]) || p[0] - q[0])
+    .flatMap(([a, b]) => Array.from({ length: b - a }, (_, k) => a + k));
+
+  // Each recorded robot's vectors: frame k's terms start at offsets[i][k] in values[i].
+  const vecOffsets = {};
+  const vecScale = {};
+  if (vectors) {
+    for (const a of vectors.agents) {
+      const offs = new Int32Array(frames + 1);
+      let big = [];
+      for (let k = 0; k < frames; k++) {
+        offs[k + 1] = offs[k] + 2 * termsAt(k, a).length;
+      }
+      vecOffsets[a] = offs;
+      // A scale per robot, the same at every frame: its typical largest vector fills the view.
+      const vals = vectors.values[a];
+      for (let j = 0; j + 1 < vals.length; j += 2) big.push(Math.hypot(vals[j], vals[j + 1]));
+      const tot = vectors.total[a];
+      for (let j = 0; j + 1 < tot.length; j += 2) big.push(Math.hypot(tot[j], tot[j + 1]));
+      big = big.filter((m) => m > 0).sort((p, q) => p - q);
+      const typical = big.length ? big[Math.floor(0.95 * (big.length - 1))] / vectors.unit : 1;
+      vecScale[a] = Math.max(typical, 0.05);
+    }
+  }
+
+  function termsAt(k, i) {
+    const role = data.roles[i];
+    const asm = vectors.assemblages[role][stateName(k, i)];
+    return (vectors.terms[role] || {})[asm] || [];
+  }
+
+  // The selected robot's terms at frame k: label, colour, x, y, magnitude and share of the
+  // summed magnitudes; null when its vectors were not recorded.
+  function vectorsAt(k, i) {
+    if (!vectors || !(i in vecOffsets)) return null;
+    const terms = termsAt(k, i);
+    const vals = vectors.values[i];
+    const o = vecOffsets[i][k];
+    const out = terms.map(([label, color], j) => {
+      const x = vals[o + 2 * j] / vectors.unit;
+      const y = vals[o + 2 * j + 1] / vectors.unit;
+      return { label, color, x, y, magnitude: Math.hypot(x, y) };
+    });
+    const whole = out.reduce((s, t) => s + t.magnitude, 0);
+    for (const t of out) t.share = whole > 0 ? t.magnitude / whole : 0;
+    const sx = vectors.total[i][2 * k] / vectors.unit;
+    const sy = vectors.total[i][2 * k + 1] / vectors.unit;
+    const moved = k + 1 < frames ? Math.hypot(xAt(k + 1, i) - xAt(k, i), yAt(k + 1, i) - yAt(k, i)) : 0;
+    return {
+      assemblage: vectors.assemblages[data.roles[i]][stateName(k, i)],
+      terms: out,
+      sum: { label: "sum", color: vectors.sum_color, x: sx, y: sy, magnitude: Math.hypot(sx, sy) },
+      moved: data.steps[k + 1] === data.steps[k] + 1 ? moved : null,
+    };
+  }
+
   function robotRadius() {
     return Math.max(3.5, Math.min(8, scale * 1.6));
   }
 
-  // Fit the arena to the stage's width, and to 70% of the window's height for tall arenas.
+  // The arena takes the stage's whole width at its own aspect; only an arena taller than wide
+  // is held to 85% of the window's height, so that the controls stay in view.
   function resize() {
     stageWidth = canvas.parentElement.clientWidth;
-    const tallest = Math.max(window.innerHeight * 0.7, 200);
+    const tallest = Math.max(window.innerHeight * 0.85, 200);
     scale = Math.min(
       Math.max(stageWidth - 2 * PAD, 1) / (xmax - xmin),
       (tallest - 2 * PAD) / (ymax - ymin),
@@ -71,6 +142,7 @@
     cssWidth = Math.round((xmax - xmin) * scale + 2 * PAD);
     cssHeight = Math.round((ymax - ymin) * scale + 2 * PAD);
     canvas.style.width = cssWidth + "px";
+    canvas.style.margin = "0 auto";
     const dpr = window.devicePixelRatio || 1;
     canvas.width = Math.round(cssWidth * dpr);
     canvas.height = Math.round(cssHeight * dpr);
@@ -132,9 +204,11 @@
   }
 
   function drawTrails() {
-    ctx.lineWidth = 1.2;
-    ctx.globalAlpha = 0.6;
-    for (let i = 0; i < n; i++) {
+    ctx.lineWidth = Math.max(1.5, Math.min(3, scale * 0.35));
+    ctx.lineJoin = "round";
+    ctx.lineCap = "round";
+    ctx.globalAlpha = 0.85;
+    for (const i of trailOrder) {
       for (const [a, b, color] of runs[i]) {
         if (a >= frame) break;
         ctx.beginPath();
@@ -168,10 +242,57 @@
     }
   }
 
+  function arrow(c, x0, y0, x1, y1, color, width) {
+    const len = Math.hypot(x1 - x0, y1 - y0);
+    if (len < 0.5) return;
+    const ux = (x1 - x0) / len;
+    const uy = (y1 - y0) / len;
+    const head = Math.min(4 + 2.2 * width, len * 0.6);
+    for (const [col, w] of [["rgba(255,255,255,0.9)", width + 3], [color, width]]) {
+      c.strokeStyle = col;
+      c.fillStyle = col;
+      c.lineWidth = w;
+      c.lineCap = "round";
+      c.beginPath();
+      c.moveTo(x0, y0);
+      c.lineTo(x1 - ux * head * 0.8, y1 - uy * head * 0.8);
+      c.stroke();
+      c.beginPath();
+      const grow = col === color ? 0 : 1.5;
+      c.moveTo(x1 + ux * grow, y1 + uy * grow);
+      c.lineTo(x1 - ux * head - uy * (head * 0.5 + grow), y1 - uy * head + ux * (head * 0.5 + grow));
+      c.lineTo(x1 - ux * head + uy * (head * 0.5 + grow), y1 - uy * head - ux * (head * 0.5 + grow));
+      c.closePath();
+      c.fill();
+    }
+  }
+
+  // The selected robot's term arrows and their sum on the arena: one unit of vector is as
+  // long as the robot's typical largest vector, scaled to a legible 70 px at most.
+  function drawArenaArrows() {
+    arenaArrows = [];
+    const v = selected >= 0 ? vectorsAt(frame, selected) : null;
+    if (!v) return;
+    const x = cx(xAt(frame, selected));
+    const y = cy(yAt(frame, selected));
+    const px = Math.max(28, Math.min(70, scale * 8)) / vecScale[selected];
+    const cap = 1.6 * Math.max(28, Math.min(70, scale * 8));
+    for (const t of [...v.terms, v.sum]) {
+      if (t.magnitude === 0) continue;
+      const len = Math.min(t.magnitude * px, cap);
+      const x1 = x + (t.x / t.magnitude) * len;
+      const y1 = y - (t.y / t.magnitude) * len;
+      const width = t === v.sum ? 3 : 2.2;
+      arrow(ctx, x, y, x1, y1, t.color, width);
+      arenaArrows.push({ label: t.label, color: t.color, x0: x, y0: y, x1, y1, width });
+    }
+  }
+
   function draw() {
     drawArena();
     if (trailsBox.checked) drawTrails();
     drawRobots();
+    drawArenaArrows();
     const step = data.steps[frame];
     stepOut.textContent = "step " + step + " / " + data.last_step;
     document.body.dataset.step = String(step);
@@ -180,13 +301,15 @@
     if (hovered >= 0) showTip(hovered);
   }
 
-  // The selected robot: its state now, since when, its FSA's states and its state over time.
+  // The selected robot: its state now and since when, its FSA with that state lit and the
+  // transition that brought it there marked, its vectors, and its state over the whole run.
   function showSelected() {
     agentSelect.value = String(selected);
     if (selected < 0) {
       selectedText.textContent = "No robot selected: click one, or pick it from the list.";
-      fsaList.hidden = true;
+      panels.hidden = true;
       timeline.hidden = true;
+      tlTip.hidden = true;
       return;
     }
     const role = data.roles[selected];
@@ -195,37 +318,240 @@
     while (since > 0 && stateName(since - 1, selected) === now) since--;
     selectedText.textContent =
       "Robot " + selected + " (" + role + "): " + now + ", since step " + data.steps[since] + ".";
-    fsaList.hidden = false;
+    panels.hidden = false;
+    showFsa(role, now, since);
+    showVectors();
+    timeline.hidden = false;
+    drawTimeline();
+  }
+
+  function stateGroup(role, kind, name) {
+    const view = fsaViews[role];
+    return view ? view.querySelector('[id="fsa-' + role + "-" + kind + ":" + name + '"]') : null;
+  }
+
+  function showFsa(role, now, since) {
+    for (const [r, el] of Object.entries(fsaViews)) el.hidden = r !== role;
+    const view = fsaViews[role];
+    fsaList.hidden = Boolean(view);
+    if (view) {
+      for (const el of view.querySelectorAll(".lit, .fired, .fired-head")) {
+        el.classList.remove("lit", "fired", "fired-head");
+      }
+      for (const suffix of ["", ":inner"]) stateGroup(role, "state", now + suffix)?.classList.add("lit");
+      // The transition that fired last: into this state at `since`, or the initial arrow.
+      const before = since > 0 ? stateName(since - 1, selected) : null;
+      const key = before === null ? "initial::" + now : "transition:" + before + ":" + now;
+      const [kind, ...rest] = key.split(":");
+      const edge = stateGroup(role, kind, rest.join(":"));
+      const head = stateGroup(role, kind, rest.join(":") + ":head");
+      edge?.classList.add("fired");
+      head?.classList.add("fired-head");
+      fsaNote.textContent =
+        before === null
+          ? now + " since the start (the initial state)."
+          : "Last transition: " + before + " \u2192 " + now + " at step " + data.steps[since] + ".";
+    } else {
+      fsaNote.textContent = "";
+    }
     fsaList.replaceChildren(
       ...world.states[role].map((s) => {
         const li = document.createElement("li");
         const dot = document.createElement("i");
         dot.style.background = data.colors[role][s];
         li.append(dot, s);
+        li.dataset.state = s;
         if (s === now) li.className = "current";
         return li;
       }),
     );
-    timeline.hidden = false;
-    drawTimeline();
+  }
+
+  // Jump to the next frame at which the selected robot enters `state` (searching on from the
+  // start when it does not enter it again); false when it never does.
+  function enter(state) {
+    if (selected < 0) return false;
+    const entered = (k) =>
+      stateName(k, selected) === state && (k === 0 || stateName(k - 1, selected) !== state);
+    for (let d = 1; d <= frames; d++) {
+      const k = (frame + d) % frames;
+      if (entered(k)) {
+        setFrame(k);
+        return true;
+      }
+    }
+    fsaNote.textContent = "Robot " + selected + " never enters " + state + " in this run.";
+    return false;
+  }
+
+  function showVectors() {
+    const v = vectorsAt(frame, selected);
+    const c = vecView.getContext("2d");
+    const size = Math.max(vecView.clientWidth, 120);
+    const dpr = window.devicePixelRatio || 1;
+    vecView.width = Math.round(size * dpr);
+    vecView.height = Math.round(size * dpr);
+    c.setTransform(dpr, 0, 0, dpr, 0, 0);
+    c.clearRect(0, 0, size, size);
+    c.fillStyle = "#fbfbf8";
+    c.fillRect(0, 0, size, size);
+    if (!v) {
+      bars.replaceChildren();
+      vecNote.textContent = vectors
+        ? "Robot " + selected + "'s vectors were not recorded (mission run --vectors)."
+        : "This run recorded no vectors: write it with mission run --out DIR or --animate (vectors are recorded by default).";
+      c.fillStyle = "#777";
+      c.font = "12px system-ui, sans-serif";
+      c.textAlign = "center";
+      c.fillText("no vectors recorded", size / 2, size / 2);
+      return;
+    }
+    // The neighbourhood, 12 m around the robot: the robots it reacts to and any obstacle.
+    const half = size / 2;
+    const m = half / 12;
+    const ox = xAt(frame, selected);
+    const oy = yAt(frame, selected);
+    const vx = (x) => half + (x - ox) * m;
+    const vy = (y) => half - (y - oy) * m;
+    for (const ob of world.obstacles) {
+      c.beginPath();
+      c.arc(vx(ob.center[0]), vy(ob.center[1]), ob.radius * m, 0, 2 * Math.PI);
+      c.fillStyle = "#595959";
+      c.fill();
+    }
+    for (let i = 0; i < n; i++) {
+      if (i === selected) continue;
+      const x = vx(xAt(frame, i));
+      const y = vy(yAt(frame, i));
+      if (x < -10 || y < -10 || x > size + 10 || y > size + 10) continue;
+      shape(c, markerOf(i), x, y, 5);
+      c.fillStyle = colorOf(frame, i);
+      c.fill();
+      c.strokeStyle = "#000";
+      c.lineWidth = 0.8;
+      c.stroke();
+    }
+    shape(c, markerOf(selected), half, half, 6);
+    c.fillStyle = colorOf(frame, selected);
+    c.fill();
+    c.strokeStyle = "#d62728";
+    c.lineWidth = 2;
+    c.stroke();
+    // Arrows: the robot's typical largest vector is 70% of the way to the edge.
+    const px = (0.7 * half) / vecScale[selected];
+    c.font = "12px system-ui, sans-serif";
+    c.textBaseline = "middle";
+    for (const t of [...v.terms, v.sum]) {
+      if (t.magnitude === 0) continue;
+      const len = Math.min(t.magnitude * px, half - 6);
+      const ux = t.x / t.magnitude;
+      const uy = t.y / t.magnitude;
+      arrow(c, half, half, half + ux * len, half - uy * len, t.color, t === v.sum ? 3 : 2.2);
+    }
+    for (const t of [...v.terms, v.sum]) {
+      if (t.magnitude === 0) continue;
+      const len = Math.min(t.magnitude * px, half - 6);
+      const ux = t.x / t.magnitude;
+      const uy = t.y / t.magnitude;
+      const wide = c.measureText(t.label).width;
+      let lx = half + ux * (len + 6);
+      const ly = Math.max(8, Math.min(size - 24, half - uy * (len + 6)));
+      c.textAlign = "left";
+      if (ux < 0) lx -= wide; // labels end at the tips of arrows that point left
+      lx = Math.max(2, Math.min(size - 2 - wide, lx));
+      c.lineWidth = 3;
+      c.strokeStyle = "rgba(255,255,255,0.9)";
+      c.strokeText(t.label, lx, ly);
+      c.fillStyle = t === v.sum ? "#111" : t.color;
+      c.fillText(t.label, lx, ly);
+    }
+    // A scale bar: how long a vector of length 1 is drawn.
+    const unitPx = Math.min(px, size - 20);
+    c.strokeStyle = "#333";
+    c.lineWidth = 1.5;
+    c.beginPath();
+    c.moveTo(8, size - 10);
+    c.lineTo(8 + unitPx, size - 10);
+    c.stroke();
+    c.fillStyle = "#333";
+    c.textAlign = "left";
+    c.textBaseline = "bottom";
+    c.fillText(unitPx >= px ? "1.0" : "1.0 (cut)", 10, size - 13);
+    // The bars: magnitude and share of each term, largest bar full width.
+    const top = Math.max(...v.terms.map((t) => t.magnitude), v.sum.magnitude, 1e-9);
+    const rows = [...v.terms, v.sum].map((t) => {
+      const tr = document.createElement("tr");
+      tr.dataset.label = t.label;
+      if (t === v.sum) tr.className = "sum";
+      const name = document.createElement("td");
+      const sw = document.createElement("i");
+      sw.style.background = t.color;
+      name.append(sw, t.label);
+      const bar = document.createElement("td");
+      bar.className = "bar";
+      const fill = document.createElement("div");
+      fill.style.width = ((100 * t.magnitude) / top).toFixed(1) + "%";
+      fill.style.background = t.color;
+      bar.append(fill);
+      const mag = document.createElement("td");
+      mag.className = "num";
+      mag.textContent = t.magnitude.toFixed(3);
+      const share = document.createElement("td");
+      share.className = "num";
+      share.textContent = t === v.sum ? "" : Math.round(100 * t.share) + "%";
+      tr.append(name, bar, mag, share);
+      return tr;
+    });
+    bars.replaceChildren(...rows);
+    vecNote.textContent =
+      v.assemblage +
+      " sums " +
+      v.terms.length +
+      " terms; share = a term's magnitude over the terms' total." +
+      (v.moved !== null ? " Moved " + v.moved.toFixed(3) + " m this step." : "");
+  }
+
+  // Each visit to a state is at least MIN_VISIT_PX wide, so that a 2-step visit shows.
+  const MIN_VISIT_PX = 4;
+  function visitBoxes() {
+    const w = Math.max(timeline.clientWidth, 100);
+    const per = w / frames;
+    return runs[selected].map(([a, b, color]) => {
+      const width = Math.max((b - a + (b === frames - 1 ? 1 : 0)) * per, MIN_VISIT_PX);
+      // whole pixels, so that a visit at its minimum width is not blurred into its neighbours
+      return { a, b, color, x: Math.round(Math.min(a * per, w - width)), width: Math.round(width) };
+    });
   }
 
   function drawTimeline() {
     const w = Math.max(timeline.clientWidth, 100);
-    const h = 26;
+    const h = 30;
     const dpr = window.devicePixelRatio || 1;
     timeline.width = Math.round(w * dpr);
     timeline.height = Math.round(h * dpr);
     const t = timeline.getContext("2d");
     t.setTransform(dpr, 0, 0, dpr, 0, 0);
     t.clearRect(0, 0, w, h);
-    const per = w / frames;
-    for (const [a, b, color] of runs[selected]) {
-      t.fillStyle = color;
-      t.fillRect(a * per, 4, (b - a + 1) * per, h - 8);
+    const boxes = visitBoxes();
+    // Long visits first, so that short ones (drawn at their minimum width) stay on top.
+    for (const box of [...boxes].sort((p, q) => q.width - p.width)) {
+      t.fillStyle = box.color;
+      t.fillRect(box.x, 5, box.width, h - 10);
+      if (box.width >= 8) {
+        t.strokeStyle = "rgba(0,0,0,0.3)";
+        t.lineWidth = 1;
+        t.strokeRect(box.x + 0.5, 5.5, box.width - 1, h - 11);
+      }
     }
+    const per = w / frames;
     t.fillStyle = "#000";
     t.fillRect(Math.min(frame * per, w - 2), 0, 2, h);
+  }
+
+  // The visit under a point of the strip: the narrowest one there, since it is drawn on top.
+  function visitAt(px) {
+    const hits = visitBoxes().filter((b) => px >= b.x - 1 && px <= b.x + b.width + 1);
+    return hits.sort((p, q) => p.width - q.width)[0] || null;
   }
 
   function showTip(i) {
@@ -319,7 +645,43 @@
   });
   timeline.addEventListener("click", (ev) => {
     const box = timeline.getBoundingClientRect();
-    setFrame(((ev.clientX - box.left) / box.width) * frames - 0.5);
+    const px = ev.clientX - box.left;
+    const visit = visitAt(px);
+    const k = Math.round((px / box.width) * frames - 0.5);
+    // Inside a visit drawn wider than its steps, land on the visit itself.
+    setFrame(visit && (k < visit.a || k > visit.b) ? visit.a : k);
+  });
+  timeline.addEventListener("mousemove", (ev) => {
+    const box = timeline.getBoundingClientRect();
+    const visit = visitAt(ev.clientX - box.left);
+    if (!visit) {
+      tlTip.hidden = true;
+      return;
+    }
+    const first = data.steps[visit.a];
+    const last = visit.b === frames - 1 ? data.steps[visit.b] : data.steps[visit.b] - 1;
+    const steps = last - first + 1;
+    tlTip.textContent =
+      stateName(visit.a, selected) +
+      " \u00b7 steps " + first + "\u2013" + last + " (" + steps + (steps === 1 ? " step" : " steps") + ")";
+    tlTip.hidden = false;
+    const host = timeline.parentElement.getBoundingClientRect();
+    tlTip.style.left = Math.max(0, Math.min(ev.clientX - host.left + 10, host.width - tlTip.offsetWidth)) + "px";
+    tlTip.style.top = box.top - host.top - tlTip.offsetHeight - 4 + "px";
+  });
+  timeline.addEventListener("mouseleave", () => {
+    tlTip.hidden = true;
+  });
+  for (const role of Object.keys(fsaViews)) {
+    for (const s of world.states[role]) {
+      for (const suffix of ["", ":inner", ":text"]) {
+        stateGroup(role, "state", s + suffix)?.addEventListener("click", () => enter(s));
+      }
+    }
+  }
+  fsaList.addEventListener("click", (ev) => {
+    const li = ev.target.closest("li");
+    if (li) enter(li.dataset.state);
   });
   document.addEventListener("keydown", (ev) => {
     if (ev.target instanceof HTMLSelectElement) return;
@@ -379,6 +741,21 @@
       draw();
     },
     state: (i) => stateName(frame, i),
+    // Robot i's vectors at this frame (terms with label, colour, x, y, magnitude, share; sum).
+    vectors: (i) => vectorsAt(frame, i),
+    // The arrows drawn on the arena for the selected robot, in CSS pixels.
+    arrows: () => arenaArrows.map((a) => ({ ...a })),
+    // The lit state and marked transition of the selected robot's FSA (ids in its SVG).
+    fsaLit: () => {
+      const view = selected >= 0 ? fsaViews[data.roles[selected]] : null;
+      if (!view) return null;
+      const strip = (el) => el.id.replace("fsa-" + data.roles[selected] + "-", "");
+      return {
+        states: [...view.querySelectorAll(".lit")].map(strip),
+        transitions: [...view.querySelectorAll(".fired")].map(strip),
+      };
+    },
+    enter,
     color: (i) => colorOf(frame, i),
     // Where robot i is drawn now, in CSS pixels from the canvas's top left corner.
     where: (i) => ({ x: cx(xAt(frame, i)), y: cy(yAt(frame, i)) }),
