@@ -177,9 +177,27 @@ def cmd_trace_plot(args: argparse.Namespace) -> int:
     from pushpull.traceplot import Trace, check_figure_path, write_plot
 
     check_figure_path(args.output)
-    write_plot(Trace.load(args.trace), args.output, load_style(args.style))
+    if args.steps is not None and args.vectors is None:
+        print("pushpull: error: --steps chooses the steps of --vectors ROBOT", file=sys.stderr)
+        return 2
+    style = load_style(args.style)
+    trace = Trace.load(args.trace)
+    if args.vectors is not None:
+        from pushpull.vectorplot import write_vector_plot
+
+        write_vector_plot(trace, args.vectors, args.output, args.steps, style, where=args.trace)
+    else:
+        write_plot(trace, args.output, style)
     print(f"wrote {args.output}")
     return 0
+
+
+def _steps(text: str) -> list[int]:
+    """An argparse type for --steps: step numbers like 100,400,800."""
+    parts = [p.strip() for p in text.split(",")]
+    if not all(p.isascii() and p.isdigit() for p in parts):
+        raise argparse.ArgumentTypeError(f"'{text}' is not a list of steps like 100,400,800")
+    return sorted({int(p) for p in parts})
 
 
 def cmd_trace_animate(args: argparse.Namespace) -> int:
@@ -317,6 +335,16 @@ def build_parser() -> argparse.ArgumentParser:
     tplot.add_argument("trace", help=where)
     tplot.add_argument("-o", "--output", required=True, help="the figure: FILE.png, .svg or .pdf")
     tplot.add_argument("--style", help="YAML file of colours by role and state, markers by role")
+    tplot.add_argument(
+        "--vectors",
+        type=whole_number(0),
+        metavar="ROBOT",
+        help="instead: why robot ROBOT moved, its behaviours' vectors over the run and at a few "
+        "steps",
+    )
+    tplot.add_argument(
+        "--steps", type=_steps, help="with --vectors: the steps to draw, like 100,400 (1 to 6)"
+    )
     tplot.set_defaults(func=cmd_trace_plot)
     tanim = tsub.add_parser("animate", help="animate a recorded run: GIF, MP4 or replay page")
     tanim.add_argument("trace", help=where)

@@ -161,3 +161,99 @@ def test_mission_run_records_vectors_by_default_and_checks_the_robots(tmp_path, 
     assert "no robot 6 in this team (robots are numbered 0 to 5)" in capsys.readouterr().err
     assert main(["mission", "run", str(MARK), "--steps", "5", "--vectors", "1"]) == 2
     assert "add --out DIR or --animate FILE" in capsys.readouterr().err
+
+
+def test_trace_plot_vectors_draws_a_following_marks_terms(tmp_path, capsys):
+    from matplotlib.colors import to_hex
+
+    from pushpull.vectorplot import choose_steps, plot_vectors
+    from pushpull.vectors import SUM_COLOR, term_colors
+
+    team, result = default_run(tuple(range(6)))
+    write_run(tmp_path, summarize(team, result), team, result)
+    trace = Trace.load(tmp_path)
+    steps = choose_steps(trace, 0)
+    assert len(steps) == 4 and steps == sorted(steps)
+    assert {trace.state_name(t, 0) for t in steps} == {"AnchoredWander", "FollowShill"}
+    follow = next(t for t in steps if trace.state_name(t, 0) == "FollowShill")
+    fig = plot_vectors(trace, 0, [follow])
+    try:
+        snapshot = next(ax for ax in fig.axes if ax.get_title().startswith("(a) step"))
+        assert snapshot.get_title() == f"(a) step {follow}: FollowShill"
+        arrows = [a for a in snapshot.texts if getattr(a, "arrow_patch", None) is not None]
+        v = trace.vectors
+        cols = v.columns("mark", "FollowShill")
+        vecs = [*v.values[follow, 0, cols], v.total[follow, 0]]
+        colours = term_colors(v.terms)
+        want = [colours[v.terms[c].label] for c in cols] + [SUM_COLOR]
+        drawn = [(c, vec) for c, vec in zip(want, vecs, strict=True) if np.hypot(*vec) > 0]
+        assert len(arrows) == len(drawn) >= 5  # FollowShill, Repel(pusher), ..., the sum
+        for a, (colour, vec) in zip(arrows, drawn, strict=True):
+            assert to_hex(a.arrow_patch.get_edgecolor()) == colour
+            (x0, y0), (x1, y1) = a.xyann, a.xy
+            assert np.arctan2(y1 - y0, x1 - x0) == pytest.approx(
+                np.arctan2(vec[1], vec[0]), abs=1e-6
+            )
+        bars = fig.axes[fig.axes.index(snapshot) + 1]
+        assert [t.get_text() for t in bars.get_yticklabels()] == [
+            "FollowShill",
+            "Repel(pusher)",
+            "AvoidObstacle",
+            "Repel(robots)",
+            "Wander",
+            "sum",
+        ]
+    finally:
+        fig.clear()
+    out = tmp_path / "why.pdf"
+    assert main(["trace", "plot", str(tmp_path), "--vectors", "0", "-o", str(out)]) == 0
+    assert out.read_bytes()[:4] == b"%PDF"
+    assert (
+        main(
+            [
+                "trace",
+                "plot",
+                str(tmp_path),
+                "--vectors",
+                "0",
+                "--steps",
+                f"{follow},3",
+                "-o",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    capsys.readouterr()
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--vectors", "9"], "robots are numbered 0 to 5"),
+        (["--vectors", "0", "--steps", "99999"], "--steps: step 99999 is not a step with motion"),
+        (["--vectors", "0", "--steps", "1,2,3,4,5,6,7"], "give 1 to 6 steps"),
+        (["--steps", "3"], "--steps chooses the steps of --vectors ROBOT"),
+    ],
+)
+def test_trace_plot_vectors_refuses_what_it_cannot_draw(tmp_path, capsys, args, needle):
+    team, result = default_run(tuple(range(6)))
+    write_run(tmp_path, summarize(team, result), team, result)
+    out = tmp_path / "why.png"
+    assert main(["trace", "plot", str(tmp_path), *args, "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert needle in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_trace_plot_vectors_names_the_fix_when_nothing_was_recorded(tmp_path, capsys):
+    team, result = default_run((2,))
+    write_run(tmp_path, summarize(team, result), team, result)
+    out = tmp_path / "why.png"
+    assert main(["trace", "plot", str(tmp_path), "--vectors", "0", "-o", str(out)]) == 2
+    assert "robot 0's vectors were not recorded (recorded: 2)" in capsys.readouterr().err
+    _, plain = default_run()
+    write_run(tmp_path, summarize(team, plain), team, plain)
+    assert main(["trace", "plot", str(tmp_path), "--vectors", "0", "-o", str(out)]) == 2
+    assert "this run has no vectors.npz" in capsys.readouterr().err
+    assert not out.exists()
