@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from pushpull.cliargs import print_problems, whole_number
+from pushpull.cliargs import number_list, print_problems, robot_list, whole_number
 from pushpull.errors import SpecError
 
 
@@ -161,17 +161,6 @@ def _vectors_to_record(args: argparse.Namespace, scenario, record: bool):
     return robots or None
 
 
-def _robots(text: str):
-    """An argparse type for --vectors: 'all', 'none' or robot numbers."""
-    from pushpull.vectors import parse_robots
-
-    try:
-        robots = parse_robots(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-    return "all" if robots is None else robots
-
-
 def cmd_trace_plot(args: argparse.Namespace) -> int:
     from pushpull.style import load_style
     from pushpull.traceplot import Trace, check_figure_path, write_plot
@@ -190,14 +179,6 @@ def cmd_trace_plot(args: argparse.Namespace) -> int:
         write_plot(trace, args.output, style)
     print(f"wrote {args.output}")
     return 0
-
-
-def _steps(text: str) -> list[int]:
-    """An argparse type for --steps: step numbers like 100,400,800."""
-    parts = [p.strip() for p in text.split(",")]
-    if not all(p.isascii() and p.isdigit() for p in parts):
-        raise argparse.ArgumentTypeError(f"'{text}' is not a list of steps like 100,400,800")
-    return sorted({int(p) for p in parts})
 
 
 def cmd_trace_animate(args: argparse.Namespace) -> int:
@@ -312,7 +293,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--show", action="store_true", help="show the Robotarium's figure")
     run.add_argument(
         "--vectors",
-        type=_robots,
+        type=robot_list,
         metavar="ROBOTS",
         help="whose behaviour vectors to record with --out/--animate: all (default), none, "
         "or robot numbers like 0,3",
@@ -343,7 +324,7 @@ def build_parser() -> argparse.ArgumentParser:
         "steps",
     )
     tplot.add_argument(
-        "--steps", type=_steps, help="with --vectors: the steps to draw, like 100,400 (1 to 6)"
+        "--steps", type=number_list, help="with --vectors: the steps to draw, like 100,400 (1 to 6)"
     )
     tplot.set_defaults(func=cmd_trace_plot)
     tanim = tsub.add_parser("animate", help="animate a recorded run: GIF, MP4 or replay page")

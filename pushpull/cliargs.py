@@ -41,3 +41,26 @@ def whole_number(minimum: int):
         return value
 
     return parse
+
+
+def number_list(text: str) -> list[int]:
+    """An argparse type: whole numbers separated by commas ('100,400'), sorted, each once."""
+    parts = [p.strip() for p in text.split(",")]
+    if not all(p.isascii() and p.isdigit() for p in parts):
+        raise argparse.ArgumentTypeError(
+            f"'{text}' is not a list of whole numbers like 100,400,800"
+        )
+    return sorted({int(p) for p in parts})
+
+
+def robot_list(text: str) -> str | list[int]:
+    """An argparse type for choosing robots: 'all', 'none' (an empty list) or numbers '0,3'."""
+    word = text.strip().lower()
+    if word in ("all", "none"):
+        return "all" if word == "all" else []
+    try:
+        return number_list(word)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(
+            f"'{text}' is not a choice of robots; write all, none, or robot numbers like 0,3,5"
+        ) from None

@@ -210,26 +210,8 @@ class Vectors:
         )
 
 
-def parse_robots(text: str) -> list[int] | None:
-    """`--vectors` as written: 'all' (None: every robot), 'none' ([]), or numbers '0,3,5'."""
-    word = text.strip().lower()
-    if word == "all":
-        return None
-    if word == "none":
-        return []
-    out = []
-    for part in word.split(","):
-        part = part.strip()
-        if not (part.isascii() and part.isdigit()):
-            raise ValueError(
-                f"'{text}' is not a list of robots; write all, none, or robot numbers like 0,3,5"
-            )
-        out.append(int(part))
-    return sorted(set(out))
-
-
 def check_robots(robots: Sequence[int], n_agents: int, what: str = "--vectors") -> None:
-    """A SpecError-free check that every robot number is in the team; ValueError naming it."""
+    """ValueError naming the first robot number that is not in a team of `n_agents`."""
     wrong = [i for i in robots if not 0 <= i < n_agents]
     if wrong:
         raise ValueError(
@@ -242,7 +224,6 @@ __all__ = [
     "Term",
     "Vectors",
     "check_robots",
-    "parse_robots",
     "team_assemblages",
     "team_terms",
     "term_colors",

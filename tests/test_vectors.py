@@ -9,11 +9,12 @@ import numpy as np
 import pytest
 
 from pushpull.cli import main
+from pushpull.cliargs import robot_list
 from pushpull.output import write_run
 from pushpull.run import scenario_with_mission, simulate, summarize
 from pushpull.runtime import to_velocity
 from pushpull.traceplot import Trace
-from pushpull.vectors import Vectors, parse_robots
+from pushpull.vectors import Vectors
 
 ROOT = Path(__file__).resolve().parent.parent
 MARK = ROOT / "missions" / "mark.yaml"
@@ -139,12 +140,14 @@ def test_a_broken_vectors_file_is_a_located_error(tmp_path, capsys):
     assert "values has shape" in capsys.readouterr().err
 
 
-def test_parse_robots():
-    assert parse_robots("all") is None
-    assert parse_robots("none") == []
-    assert parse_robots("3, 1,3") == [1, 3]
-    with pytest.raises(ValueError, match="robot numbers"):
-        parse_robots("1-3")
+def test_robot_list():
+    import argparse
+
+    assert robot_list("all") == "all"
+    assert robot_list("None") == []
+    assert robot_list("3, 1,3") == [1, 3]
+    with pytest.raises(argparse.ArgumentTypeError, match="robot numbers like 0,3,5"):
+        robot_list("1-3")
 
 
 def test_mission_run_records_vectors_by_default_and_checks_the_robots(tmp_path, capsys):
