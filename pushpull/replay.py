@@ -105,6 +105,9 @@ def fsa_svgs(trace: Trace, style: Style) -> dict[str, str]:
         svg, _ = diagram_bytes(graph_from_data(fsa), "svg", Options(colors=True, look=style))
         text = svg.decode("utf-8")
         text = text[text.index("<svg") :]  # inline: no XML prologue or doctype
+        # HTML knows the SVG namespace; the metadata block only names the file's creator.
+        text = re.sub(r"<metadata>.*?</metadata>\s*", "", text, flags=re.S)
+        text = re.sub(r'\s+xmlns(:xlink)?="[^"]*"', "", text)
         # One page holds every role's SVG: give each its own ids (states, edges, clip paths).
         prefix = f"fsa-{role}-"
         text = re.sub(r'\bid="', f'id="{prefix}', text)

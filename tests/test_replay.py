@@ -403,6 +403,13 @@ def rgb_of(css: str) -> tuple[int, int, int]:
     return tuple(int(h[k : k + 2], 16) for k in (0, 2, 4))
 
 
+def test_the_paper_page_is_one_file_too(paper):
+    html = (paper.folder / "paper.html").read_text()
+    assert "http://" not in html and "https://" not in html
+    assert html.count("<script") == 2 and html.count("<svg") == 3  # one FSA per role
+    assert all(u.startswith(("file:", "data:", "about:")) for u in paper.requested())
+
+
 def test_a_following_mark_shows_its_behaviours_vectors_and_its_lit_fsa(paper):
     trace = paper.trace
     mark = 0

@@ -465,6 +465,14 @@
       c.fillStyle = t === v.sum ? "#111" : t.color;
       c.fillText(t.label, lx, ly);
     }
+    // Terms pulling with no force now (nobody in range, no obstacle) have no arrow: name them.
+    const zero = v.terms.filter((t) => t.magnitude === 0).map((t) => t.label);
+    if (zero.length) {
+      c.textAlign = "left";
+      c.textBaseline = "top";
+      c.fillStyle = "#555";
+      c.fillText("zero now: " + zero.join(", "), 6, 6);
+    }
     // A scale bar: how long a vector of length 1 is drawn.
     const unitPx = Math.min(px, size - 20);
     c.strokeStyle = "#333";
