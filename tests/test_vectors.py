@@ -260,3 +260,32 @@ def test_trace_plot_vectors_names_the_fix_when_nothing_was_recorded(tmp_path, ca
     assert main(["trace", "plot", str(tmp_path), "--vectors", "0", "-o", str(out)]) == 2
     assert "this run has no vectors.npz" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_a_run_folder_replays_with_its_vectors_and_its_fsas(tmp_path, capsys):
+    from pushpull.replay import fsa_svgs, replay_data
+    from pushpull.style import default_style
+
+    out = tmp_path / "run"
+    assert main(["mission", "run", str(MARK), "--steps", "80", "--out", str(out), "--quiet"]) == 0
+    html = tmp_path / "run.html"
+    assert main(["trace", "animate", str(out), "-o", str(html), "--quiet"]) == 0
+    capsys.readouterr()
+    trace = Trace.load(out)
+    data = replay_data(trace)
+    assert data["vectors"]["agents"] == list(range(6))
+    assert data["initial"] == {
+        "mark": "AnchoredWander",
+        "shill": "AnchoredWander",
+        "pusher": "Pause",
+    }
+    # frame by frame, the terms of the state's assemblage: 4 while a mark wanders, 5 following
+    values = data["vectors"]["values"]["0"]
+    n_terms = [4 if trace.state_name(t, 0) == "AnchoredWander" else 5 for t in range(trace.n_steps)]
+    assert len(values) == 2 * sum(n_terms)
+    svgs = fsa_svgs(trace, default_style())
+    assert set(svgs) == {"mark", "shill", "pusher"}
+    assert 'id="fsa-mark-state:FollowShill"' in svgs["mark"]
+    assert 'id="fsa-pusher-transition:Pause:PushToGoal"' in svgs["pusher"]
+    text = html.read_text()
+    assert text.count("<svg") == 3 and '"vectors": {' in text
