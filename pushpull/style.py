@@ -198,7 +198,7 @@ def load_style(path: str | Path | None = None) -> Style:
     if path is None:
         return style
     problems: list[Problem] = []
-    user = _check(load_document(path, "style", ("colors", "markers")), problems)
+    user = _check(load_document(path, "style", ("roles", "colors", "markers")), problems)
     if problems:
         raise SpecError(problems)
     colors = style.colors

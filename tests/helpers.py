@@ -6,6 +6,9 @@ import numpy as np
 
 from pushpull.world import Percepts, Region, World
 
+# The terms of the paper's FollowShill assemblage, in file order (assemblages/follow_shill.yaml).
+FOLLOW_SHILL_TERMS = ["FollowShill", "Repel(pusher)", "AvoidObstacle", "Repel(robots)", "Wander"]
+
 
 def make_world(roles: dict[str, int], obstacles=(), regions=None, attributes=None) -> World:
     """A 100 m x 100 m world with the given role sizes (in order) and circular obstacles."""

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import FOLLOW_SHILL_TERMS
 from test_animate import PUSHER_PAUSE, STEPS, expected_colors, known_trace
 
 from pushpull.animate import frame_steps, write_animation
@@ -430,14 +431,7 @@ def test_a_following_mark_shows_its_behaviours_vectors_and_its_lit_fsa(paper):
         " [...r.cells].map((c) => c.textContent)])"
     )
     labels = [label for label, _ in rows]
-    assert labels == [
-        "FollowShill",
-        "Repel(pusher)",
-        "AvoidObstacle",
-        "Repel(robots)",
-        "Wander",
-        "sum",
-    ]
+    assert labels == [*FOLLOW_SHILL_TERMS, "sum"]
     # The page's numbers are the recorded ones.
     v = trace.vectors
     cols = v.columns("mark", "FollowShill")

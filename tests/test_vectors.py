@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import FOLLOW_SHILL_TERMS
 
 from pushpull.cli import main
 from pushpull.cliargs import robot_list
@@ -109,13 +110,8 @@ def test_the_run_folder_keeps_the_vectors_and_the_trace_reads_them(tmp_path):
     assert trace.vectors.columns("mark", "FollowShill") == [
         k for k, t in enumerate(trace.vectors.terms) if t.assemblage == "FollowShill"
     ]
-    assert [trace.vectors.terms[k].label for k in trace.vectors.columns("mark", "FollowShill")] == [
-        "FollowShill",
-        "Repel(pusher)",
-        "AvoidObstacle",
-        "Repel(robots)",
-        "Wander",
-    ]
+    labels = [trace.vectors.terms[k].label for k in trace.vectors.columns("mark", "FollowShill")]
+    assert labels == FOLLOW_SHILL_TERMS
     # A run written again without vectors leaves no stale vectors.npz behind.
     _, plain = default_run()
     write_run(tmp_path, summarize(team, plain), team, plain)
@@ -198,14 +194,7 @@ def test_trace_plot_vectors_draws_a_following_marks_terms(tmp_path, capsys):
                 np.arctan2(vec[1], vec[0]), abs=1e-6
             )
         bars = fig.axes[fig.axes.index(snapshot) + 1]
-        assert [t.get_text() for t in bars.get_yticklabels()] == [
-            "FollowShill",
-            "Repel(pusher)",
-            "AvoidObstacle",
-            "Repel(robots)",
-            "Wander",
-            "sum",
-        ]
+        assert [t.get_text() for t in bars.get_yticklabels()] == [*FOLLOW_SHILL_TERMS, "sum"]
     finally:
         fig.clear()
     out = tmp_path / "why.pdf"

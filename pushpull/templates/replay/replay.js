@@ -172,6 +172,16 @@
     }
   }
 
+  // Robot i's marker, in its colour at this frame, outlined.
+  function mark(c, i, x, y, r, outline, width) {
+    shape(c, markerOf(i), x, y, r);
+    c.fillStyle = colorOf(frame, i);
+    c.fill();
+    c.strokeStyle = outline;
+    c.lineWidth = width;
+    c.stroke();
+  }
+
   function drawArena() {
     ctx.fillStyle = "#ffffff";
     ctx.fillRect(0, 0, cssWidth, cssHeight);
@@ -233,12 +243,7 @@
         ctx.lineWidth = 2;
         ctx.stroke();
       }
-      shape(ctx, markerOf(i), x, y, r);
-      ctx.fillStyle = colorOf(frame, i);
-      ctx.fill();
-      ctx.strokeStyle = "#000";
-      ctx.lineWidth = 0.8;
-      ctx.stroke();
+      mark(ctx, i, x, y, r, "#000", 0.8);
     }
   }
 
@@ -340,7 +345,10 @@
       }
       for (const suffix of ["", ":inner"]) stateGroup(role, "state", now + suffix)?.classList.add("lit");
       // The transition that fired last: into this state at `since`, or the initial arrow.
-      const before = since > 0 ? stateName(since - 1, selected) : null;
+      // (A robot can leave its initial state at step 0 itself: frame 0 shows the state after.)
+      const first = data.initial[role];
+      const before =
+        since > 0 ? stateName(since - 1, selected) : first && first !== now ? first : null;
       const key = before === null ? "initial::" + now : "transition:" + before + ":" + now;
       const [kind, ...rest] = key.split(":");
       const edge = stateGroup(role, kind, rest.join(":"));
@@ -424,19 +432,9 @@
       const x = vx(xAt(frame, i));
       const y = vy(yAt(frame, i));
       if (x < -10 || y < -10 || x > size + 10 || y > size + 10) continue;
-      shape(c, markerOf(i), x, y, 5);
-      c.fillStyle = colorOf(frame, i);
-      c.fill();
-      c.strokeStyle = "#000";
-      c.lineWidth = 0.8;
-      c.stroke();
+      mark(c, i, x, y, 5, "#000", 0.8);
     }
-    shape(c, markerOf(selected), half, half, 6);
-    c.fillStyle = colorOf(frame, selected);
-    c.fill();
-    c.strokeStyle = "#d62728";
-    c.lineWidth = 2;
-    c.stroke();
+    mark(c, selected, half, half, 6, "#d62728", 2);
     // Arrows: the robot's typical largest vector is 70% of the way to the edge.
     const px = (0.7 * half) / vecScale[selected];
     c.font = "12px system-ui, sans-serif";
