@@ -140,7 +140,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def _vectors_to_record(args: argparse.Namespace, scenario, record: bool):
     """The robots whose vectors `mission run` records: None for none, False after an error."""
-    from pushpull.vectors import check_robots
+    from pushpull.vectors import DEFAULT_ROBOTS, check_robots
 
     n = sum(rs.count for rs in scenario.spec.team.values())
     if args.vectors is not None and not record:
@@ -151,6 +151,14 @@ def _vectors_to_record(args: argparse.Namespace, scenario, record: bool):
         )
         return False
     if not record:
+        return None
+    if args.vectors is None and n > DEFAULT_ROBOTS:
+        if not args.quiet:
+            print(
+                f"pushpull: note: a team of {n} robots records no behaviour vectors unless "
+                "asked: --vectors 0,3 (or all)",
+                file=sys.stderr,
+            )
         return None
     robots = list(range(n)) if args.vectors in (None, "all") else args.vectors
     try:
@@ -295,8 +303,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--vectors",
         type=robot_list,
         metavar="ROBOTS",
-        help="whose behaviour vectors to record with --out/--animate: all (default), none, "
-        "or robot numbers like 0,3",
+        help="whose behaviour vectors to record with --out/--animate: all (the default up to "
+        "50 robots), none, or robot numbers like 0,3",
     )
     run.add_argument("--animate", metavar="FILE", help="watch the run: FILE.gif, .mp4 or .html")
     _watch_options(run)

@@ -21,6 +21,7 @@ TEMPLATES = Path(__file__).parent / "templates" / "replay"
 
 
 VECTOR_UNIT = 1000  # vectors are stored in thousandths (integers keep the file small)
+VECTOR_BUDGET = 3_000_000  # numbers of vectors a page holds at most (about 15 MB)
 
 
 def replay_data(trace: Trace, every: int = 1, style: Style | None = None) -> dict[str, Any]:
@@ -71,8 +72,15 @@ def vector_data(trace: Trace, steps: list[int]) -> dict[str, Any] | None:
     states = trace.world["states"]
     values: dict[str, list[int]] = {}
     total: dict[str, list[int]] = {}
+    kept: list[int] = []
+    used = 0
     for r, agent in enumerate(v.agents.tolist()):
         role = roles[agent]
+        widest = max((len(v.columns(role, s)) for s in states[role]), default=0)
+        used += len(steps) * 2 * (widest + 1)
+        if used > VECTOR_BUDGET:  # the page would grow too big: leave the rest out
+            break
+        kept.append(agent)
         cols = {s: v.columns(role, s) for s in states[role]}
         flat = [
             v.values[t, r, cols[states[role][int(trace.state[t, agent])]]].ravel() for t in steps
@@ -84,7 +92,8 @@ def vector_data(trace: Trace, steps: list[int]) -> dict[str, Any] | None:
         )
     return {
         "unit": VECTOR_UNIT,
-        "agents": v.agents.tolist(),
+        "agents": kept,
+        "left_out": len(v.agents) - len(kept),
         "assemblages": v.assemblages,
         "terms": terms,
         "values": values,

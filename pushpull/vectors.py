@@ -31,6 +31,9 @@ from pushpull.reading import DATA_LIMIT, read_bytes
 
 FILE = "vectors.npz"
 FORMAT = 1
+# `mission run` records every robot's vectors by default up to this many robots (beyond it,
+# every robot's every term at every step grows to hundreds of MB; choose robots instead).
+DEFAULT_ROBOTS = 50
 # Arrow colours by term label (the same in the replay page and `trace plot --vectors`): apart
 # from the role colours of pushpull.style, and told apart by colour-blind readers first.
 TERM_COLORS = (

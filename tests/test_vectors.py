@@ -278,3 +278,39 @@ def test_a_run_folder_replays_with_its_vectors_and_its_fsas(tmp_path, capsys):
     assert 'id="fsa-pusher-transition:Pause:PushToGoal"' in svgs["pusher"]
     text = html.read_text()
     assert text.count("<svg") == 3 and '"vectors": {' in text
+
+
+def test_big_teams_record_no_vectors_unless_asked(tmp_path, capsys):
+    scale = ROOT / "scenarios" / "scale.yaml"
+    out = tmp_path / "big"
+    args = [
+        "mission",
+        "run",
+        str(MARK),
+        "--scenario",
+        str(scale),
+        "--steps",
+        "2",
+        "--out",
+        str(out),
+    ]
+    assert main(args) == 0
+    assert (
+        "a team of 1025 robots records no behaviour vectors unless asked" in capsys.readouterr().err
+    )
+    assert not (out / "vectors.npz").exists()
+    assert main([*args, "--force", "--vectors", "3,1020", "--quiet"]) == 0
+    assert Trace.load(out).vectors.agents.tolist() == [3, 1020]
+
+
+def test_a_page_holds_the_vectors_of_as_many_robots_as_its_budget_allows(monkeypatch):
+    from pushpull import replay
+
+    team, result = default_run(tuple(range(6)))
+    trace = Trace.from_run(team, result)
+    whole = replay.vector_data(trace, list(range(trace.n_steps)))
+    assert whole["agents"] == list(range(6)) and whole["left_out"] == 0
+    monkeypatch.setattr(replay, "VECTOR_BUDGET", 2 * trace.n_steps * 6 * 2 + 10)
+    part = replay.vector_data(trace, list(range(trace.n_steps)))
+    assert part["agents"] == [0, 1] and part["left_out"] == 4
+    assert set(part["values"]) == {"0", "1"}

@@ -406,7 +406,10 @@
     if (!v) {
       bars.replaceChildren();
       vecNote.textContent = vectors
-        ? "Robot " + selected + "'s vectors were not recorded (mission run --vectors)."
+        ? "Robot " + selected + "'s vectors are not in this page" +
+          (vectors.left_out
+            ? ": " + vectors.left_out + " recorded robots were left out to keep the page small; choose robots with --vectors."
+            : " (mission run --vectors chose others).")
         : "This run recorded no vectors: write it with mission run --out DIR or --animate (vectors are recorded by default).";
       c.fillStyle = "#777";
       c.font = "12px system-ui, sans-serif";
