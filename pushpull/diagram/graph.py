@@ -140,12 +140,16 @@ def mission_graph(
 
 
 def graph_data(g: nx.DiGraph) -> dict[str, Any]:
-    """A mission or team graph as JSON-ready data: graph, nodes and edges with their attributes."""
-    return {
+    """A mission or team graph as JSON data: graph, nodes and edges with their attributes
+    (pairs as lists, as JSON reads them back)."""
+    import json
+
+    data = {
         "graph": dict(g.graph),
         "nodes": [{"id": n, **a} for n, a in g.nodes(data=True)],
         "edges": [{"source": u, "target": v, **a} for u, v, a in g.edges(data=True)],
     }
+    return json.loads(json.dumps(data))
 
 
 def graph_from_data(data: dict[str, Any]) -> nx.DiGraph:
