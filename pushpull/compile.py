@@ -10,7 +10,7 @@ from pushpull.behaviors.base import Behavior, BindError
 from pushpull.errors import Problem, SpecError
 from pushpull.registry import Registry, default_registry
 from pushpull.spec import Blocks, Mission, Origin, Scenario, TriggerNode
-from pushpull.triggers import Combined, StateTable, Trigger
+from pushpull.triggers import Combined, InScope, StateTable, Trigger
 from pushpull.world import Region, World
 
 
@@ -44,6 +44,9 @@ class CompiledRole:
     assemblages: list[CompiledAssemblage]
     assemblage_of_state: np.ndarray  # [n_states] index into assemblages
     transitions: list[CompiledTransition]
+    #: The bound trigger of each parsed trigger (by `id()` of the mission's TriggerNode, for the
+    #: top mission and its sub-missions), as diagrams label them.
+    bound: dict[int, Trigger] = field(default_factory=dict)
 
 
 @dataclass
@@ -131,25 +134,29 @@ def compile_team(scenario: Scenario, registry: Registry | None = None) -> Team:
         attributes=_attributes(scenario, roles, n),
     )
     ids: dict[str, dict[str, int]] = {}
+    groups: dict[str, dict[str, list[int]]] = {}
     names: list[str] = []
     urges: list[bool] = []
-    for role in spec.team:
-        m = scenario.missions[role]
+    flats = {role: scenario.missions[role].flat() for role in spec.team}
+    for role, flat in flats.items():
         ids[role] = {}
-        for s, st in m.spec.states.items():
+        for s, fs in flat.states.items():
             ids[role][s] = len(names)
             names.append(f"{role}.{s}")
-            urges.append(st.urges)
-    table = StateTable(ids)
+            urges.append(fs.mission.spec.states[fs.local].urges)
+        groups[role] = {g: [ids[role][s] for s in inside] for g, inside in flat.groups.items()}
+    table = StateTable(ids, groups)
     problems: list[Problem] = []
     compiled: list[CompiledRole] = []
     for role in spec.team:
-        m = scenario.missions[role]
+        m, flat = scenario.missions[role], flats[role]
         agents = roles[role]
-        asm_names = sorted({st.assemblage for st in m.spec.states.values()})
+        # Assemblages by the object loaded: a sub-mission's library may reuse a parent's name.
+        asm_of = [fs.mission.assemblages[_assemblage(fs)] for fs in flat.states.values()]
+        distinct = list({id(a): a for a in asm_of}.values())
+        distinct.sort(key=lambda a: a.spec.assemblage)
         assemblages = []
-        for an in asm_names:
-            a = m.assemblages[an]
+        for a in distinct:
             behaviors, gains, labels = [], [], []
             for term in a.terms:
                 cls = registry.get("behavior", term.use.behavior).obj
@@ -158,23 +165,34 @@ def compile_team(scenario: Scenario, registry: Registry | None = None) -> Team:
                 behaviors.append(b)
                 gains.append(term.use.gain)
                 labels.append(term.use.label or term.use.behavior)
-            assemblages.append(CompiledAssemblage(an, gains, behaviors, labels))
-        of_state = np.array([asm_names.index(st.assemblage) for st in m.spec.states.values()])
+            assemblages.append(CompiledAssemblage(a.spec.assemblage, gains, behaviors, labels))
+        position = {id(a): i for i, a in enumerate(distinct)}
+        of_state = np.array([position[id(a)] for a in asm_of], dtype=np.int64)
+        bound: dict[int, Trigger | None] = {}  # by id() of the parsed trigger
+        scoped: dict[tuple, Trigger] = {}
         transitions = []
-        for t, node in zip(m.spec.transitions, m.triggers, strict=True):
-            trig = compile_trigger(node, world, agents, table, registry, problems)
-            transitions.append(CompiledTransition(ids[role][t.from_], ids[role][t.to], trig))
+        for ft in flat.transitions:
+            key = id(ft.node)
+            if key not in bound:
+                bound[key] = compile_trigger(ft.node, world, agents, table, registry, problems)
+            trig = bound[key]
+            if trig is not None and ft.scope:
+                # `after` and the like count the time since the sub-mission's state was entered.
+                scope = np.array([ids[role][s] for s in ft.scope])
+                trig = scoped.setdefault((key, ft.scope), InScope(trig, scope, agents))
+            transitions.append(CompiledTransition(ids[role][ft.source], ids[role][ft.target], trig))
         compiled.append(
             CompiledRole(
                 name=role,
                 agents=agents,
                 mission=m,
-                state_names=list(m.spec.states),
-                first_state=ids[role][next(iter(m.spec.states))],
-                initial=ids[role][m.spec.initial],
+                state_names=list(flat.states),
+                first_state=ids[role][next(iter(flat.states))],
+                initial=ids[role][flat.initial],
                 assemblages=assemblages,
                 assemblage_of_state=of_state,
                 transitions=transitions,
+                bound={k: t for k, t in bound.items() if t is not None},
             )
         )
     stop = None
@@ -193,9 +211,15 @@ def compile_team(scenario: Scenario, registry: Registry | None = None) -> Team:
         scenario=scenario,
     )
     # Each random trigger gets its own columns of the step's uniform numbers.
-    for expr in team.triggers():
-        for trig in expr.leaves() if isinstance(expr, Combined) else [expr]:
-            if trig.draws:
-                trig.first_draw = team.draws
-                team.draws += trig.draws
+    leaves = {id(t): t for expr in team.triggers() for t in expr.leaves()}
+    for trig in leaves.values():
+        if trig.draws:
+            trig.first_draw = team.draws
+            team.draws += trig.draws
     return team
+
+
+def _assemblage(fs) -> str:
+    name = fs.mission.spec.states[fs.local].assemblage
+    assert name is not None  # a flat state never runs a sub-mission
+    return name

@@ -13,7 +13,7 @@ from pushpull.runtime import RunResult, Runtime
 from pushpull.sim import Simulator
 from pushpull.spec import Scenario, load_mission, load_scenario
 from pushpull.target import Target
-from pushpull.yamlio import display_path
+from pushpull.reading import display_path
 
 
 def default_scenario_for(mission_file: Path, at: tuple[int, int] = (1, 1)) -> Path:
@@ -54,6 +54,10 @@ def scenario_with_mission(
         mission_file, mission.doc.where(("role",))
     )
     scenario = load_scenario(scenario_file, registry)
+    if mission.role is None:
+        raise SpecError(
+            [mission.doc.problem((), "a mission flown in a scenario names its role: add 'role:'")]
+        )
     if mission.role not in scenario.spec.team:
         roles = ", ".join(scenario.spec.team)
         raise SpecError(

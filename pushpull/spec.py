@@ -17,6 +17,9 @@ import networkx as nx
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from pushpull.errors import Problem, SpecError, did_you_mean
+from pushpull.fsa import Flat, flatten, mission_graph, state_graph
+from pushpull.params import check_given, substitute
+from pushpull.reading import display_path
 from pushpull.registry import Registry, default_registry
 from pushpull.triggers import COMBINATORS
 from pushpull.worldcheck import check_numbers, check_world
@@ -52,14 +55,43 @@ class AssemblageSpec(BaseModel):
 
 
 # --- mission files ----------------------------------------------------------------------------
+ParamValue = str | int | float | bool | list[str | int | float | bool]
+
+
 class StateSpec(BaseModel):
-    """One FSA state: the assemblage it runs, and whether agents in it urge others."""
+    """One FSA state: the assemblage it runs (or a sub-mission), and whether agents in it urge."""
 
     model_config = _STRICT
-    assemblage: str = Field(description="name of the assemblage run in this state")
+    assemblage: str | None = Field(
+        default=None, description="name of the assemblage run in this state"
+    )
+    mission: str | None = Field(
+        default=None,
+        description="a sub-mission run in this state (a mission file, relative to this one) "
+        "in place of an assemblage",
+    )
+    params: dict[str, ParamValue] = Field(
+        default_factory=dict, description="values for the sub-mission's params"
+    )
+    exits: dict[str, str] = Field(
+        default_factory=dict,
+        description="the sub-mission's final states that leave it, each to a state of this mission",
+    )
     urges: bool = Field(default=False, description="agents in this state count as urging others")
     final: bool = Field(default=False, description="a terminal state: no transition leaves it")
     description: str = ""
+
+    @model_validator(mode="after")
+    def _assemblage_or_mission(self):
+        if (self.assemblage is None) == (self.mission is None):
+            raise ValueError("give exactly one of 'assemblage' and 'mission'")
+        if self.mission is None and (self.params or self.exits):
+            raise ValueError(
+                "'params' and 'exits' go with 'mission' (a state running a sub-mission)"
+            )
+        if self.mission is not None and self.urges:
+            raise ValueError("a state running a sub-mission urges through its own states' 'urges'")
+        return self
 
 
 class TransitionSpec(BaseModel):
@@ -75,10 +107,17 @@ class MissionSpec(BaseModel):
     """One robot role's mission: a finite-state acceptor over assemblages."""
 
     model_config = _STRICT
-    role: str = Field(
-        min_length=1, description="the role that flies this mission (mark, shill, ...)"
+    role: str | None = Field(
+        default=None,
+        min_length=1,
+        description="the role that flies this mission (mark, shill, ...); a sub-mission may "
+        "leave it out",
     )
     description: str = ""
+    params: dict[str, ParamValue] = Field(
+        default_factory=dict,
+        description="parameters with their defaults, used as ${name} anywhere in this file",
+    )
     initial: str = Field(description="the state every agent starts in")
     states: dict[str, StateSpec] = Field(min_length=1)
     transitions: list[TransitionSpec] = Field(default_factory=list)
@@ -139,6 +178,9 @@ class RoleSpec(BaseModel):
     mission: str = Field(description="the role's mission file, relative to this file")
     count: int = Field(ge=0, description="number of agents")
     placement: Placement
+    params: dict[str, ParamValue] = Field(
+        default_factory=dict, description="values for the mission's params"
+    )
     attributes: dict[str, float | list[float] | Blocks] = Field(
         default_factory=dict,
         description="per-agent values: one for all, a list with one per agent, or {blocks: [...]}",
@@ -235,17 +277,21 @@ class Mission:
     doc: Located
     assemblages: dict[str, Assemblage]
     triggers: list[TriggerNode]  # one per transition
+    subs: dict[str, Mission] = field(default_factory=dict)  # state -> the sub-mission it runs
+    params: dict[str, Any] = field(default_factory=dict)  # the values ${name} was replaced by
 
     @property
-    def role(self) -> str:
+    def role(self) -> str | None:
         return self.spec.role
 
     def graph(self) -> nx.DiGraph:
         """The mission's FSA: states as nodes, transitions as edges labelled with their trigger
-        (see `pushpull.diagram.graph.mission_graph`)."""
-        from pushpull.diagram.graph import mission_graph
-
+        (see `pushpull.fsa.mission_graph`)."""
         return mission_graph(self)
+
+    def flat(self) -> Flat:
+        """The one flat machine the runtime executes (see `pushpull.fsa.flatten`)."""
+        return flatten(self)
 
 
 # --- pydantic errors -> located problems --------------------------------------------------------
@@ -492,15 +538,26 @@ def _check_fsa(spec: MissionSpec, origin: Origin, problems: list[Problem]) -> No
                     ("transitions", i, "from"),
                 )
             )
+    exits = []  # a state running a sub-mission, left through its exits
+    for name, st in states.items():
+        for inner, to in st.exits.items():
+            if to not in states:
+                problems.append(
+                    origin.problem(
+                        f"unknown state '{to}'{did_you_mean(to, states)}",
+                        ("states", name, "exits", inner),
+                    )
+                )
+            else:
+                exits.append((name, to))
     if spec.initial not in states:
         return
-    g = nx.DiGraph()
-    g.add_nodes_from(states)
-    g.add_edges_from(
-        (t.from_, t.to) for t in spec.transitions if t.from_ in states and t.to in states
+    g = state_graph(
+        states,
+        [(t.from_, t.to) for t in spec.transitions if t.from_ in states and t.to in states] + exits,
     )
     reachable = nx.descendants(g, spec.initial) | {spec.initial}
-    leaving = {t.from_ for t in spec.transitions}
+    leaving = {u for u, _ in g.edges}
     for name, st in states.items():
         if name not in reachable:
             problems.append(
@@ -526,11 +583,16 @@ def load_mission(
     registry: Registry | None = None,
     overrides: DocHook | None = None,
     replacing: dict[str, Assemblage] | None = None,
+    params: dict[str, Any] | None = None,
+    given_at: Origin | None = None,
+    _running: tuple[Path, ...] = (),
 ) -> Mission:
-    """Load and check a mission file and the assemblages it uses; raise SpecError if invalid.
+    """Load and check a mission file, its sub-missions and the assemblages they use; raise
+    SpecError if invalid.
 
     `overrides` is called on the mission's and each assemblage's document before validation.
     `replacing` assemblages take the place of the same-named ones of the mission's library.
+    `params` give values to the mission's `params:` (written at `given_at`, for messages).
     """
     registry = registry or default_registry()
     problems: list[Problem] = []
@@ -538,24 +600,46 @@ def load_mission(
     doc = load_document(path, "mission", required_fields(MissionSpec))
     if overrides is not None:
         doc = overrides(doc, "mission", problems)
+    declared = doc.data.get("params", {})
+    given = params or {}
+    if given:
+        check_given(given, declared, given_at or Origin(doc, ()), problems, display_path(path))
+    values = {**declared, **given} if isinstance(declared, dict) else {}
+    known = len(problems)
+    doc = substitute(doc, values, problems)
+    if len(problems) > known:  # what the unknown ${name} stood for cannot be checked
+        raise SpecError(problems)
     origin = Origin(doc, ())
     if _bad_numbers(doc, problems):
         raise SpecError(problems)
     spec = validate(MissionSpec, doc.data, origin, problems)
     if spec is None:
         raise SpecError(problems)
+    if spec.role is None and not _running:  # only a sub-mission takes its parent's role
+        problems.append(
+            origin.problem(
+                "missing required field 'role' (only a sub-mission, which another mission's "
+                "state runs, may leave it out: check that file through the mission running it)"
+            )
+        )
     _check_fsa(spec, origin, problems)
     triggers = []
     for i, t in enumerate(spec.transitions):
         triggers.append(
             parse_trigger(t.when, Origin(doc, ("transitions", i, "when")), registry, problems)
         )
-    library = load_library(
-        _assemblage_files(path, spec.assemblages, origin, problems), registry, problems, overrides
-    )
-    library.update(replacing or {})
+    subs = _load_subs(spec, path, doc, registry, overrides, replacing, problems, _running)
+    library = {}
+    if any(st.assemblage is not None for st in spec.states.values()):
+        library = load_library(
+            _assemblage_files(path, spec.assemblages, origin, problems),
+            registry,
+            problems,
+            overrides,
+        )
+        library.update(replacing or {})
     for name, st in spec.states.items():
-        if st.assemblage not in library:
+        if st.assemblage is not None and st.assemblage not in library:
             problems.append(
                 origin.problem(
                     f"unknown assemblage '{st.assemblage}'{did_you_mean(st.assemblage, library)}",
@@ -565,7 +649,76 @@ def load_mission(
     if problems:
         raise SpecError(problems)
     used = {st.assemblage for st in spec.states.values()}
-    return Mission(spec, path, doc, {k: v for k, v in library.items() if k in used}, triggers)
+    return Mission(
+        spec,
+        path,
+        doc,
+        {k: v for k, v in library.items() if k in used},
+        triggers,
+        subs,
+        values,
+    )
+
+
+def _load_subs(
+    spec: MissionSpec,
+    path: Path,
+    doc: Located,
+    registry: Registry,
+    overrides: DocHook | None,
+    replacing: dict[str, Assemblage] | None,
+    problems: list[Problem],
+    running: tuple[Path, ...],
+) -> dict[str, Mission]:
+    """The sub-missions the states of `spec` run; their problems are located in their files."""
+    subs: dict[str, Mission] = {}
+    here = path.resolve()
+    for name, st in spec.states.items():
+        if st.mission is None:
+            continue
+        at = Origin(doc, ("states", name))
+        file = (path.parent / st.mission).resolve()
+        if file in (*running, here):
+            chain = " -> ".join(display_path(p) for p in (*running, here, file))
+            problems.append(
+                at.problem(f"the missions run each other in a circle: {chain}", ("mission",))
+            )
+            continue
+        if not file.is_file():
+            problems.append(
+                at.problem(f"no mission file '{st.mission}' (looked in {file})", ("mission",))
+            )
+            continue
+        try:
+            sub = load_mission(
+                file,
+                registry,
+                overrides,
+                replacing,
+                st.params,
+                Origin(doc, ("states", name, "params")),
+                (*running, here),
+            )
+        except SpecError as exc:
+            problems.extend(exc.problems)
+            continue
+        if sub.role is not None and spec.role is not None and sub.role != spec.role:
+            problems.append(
+                at.problem(
+                    f"the sub-mission {display_path(file)} is for role '{sub.role}', not "
+                    f"'{spec.role}'",
+                    ("mission",),
+                )
+            )
+        finals = [s for s, ss in sub.spec.states.items() if ss.final]
+        for inner in st.exits:
+            if inner not in finals:
+                what = f"a final state of {display_path(file)}{did_you_mean(inner, finals)}"
+                problems.append(
+                    at.problem(f"exit '{inner}' is not {what}", ("exits", inner), key=True)
+                )
+        subs[name] = sub
+    return subs
 
 
 @dataclass
@@ -617,15 +770,22 @@ def load_scenario(
             )
             continue
         try:
-            m = load_mission(file, registry, overrides, replacing)
+            m = load_mission(
+                file,
+                registry,
+                overrides,
+                replacing,
+                rs.params,
+                Origin(doc, ("team", role, "params")),
+            )
         except SpecError as exc:
             problems.extend(exc.problems)
             continue
         if m.role != role:
+            what = f"is for role '{m.role}'" if m.role else "names no role (a sub-mission may)"
             problems.append(
                 origin.problem(
-                    f"the mission in {file} is for role '{m.role}', not '{role}'",
-                    ("team", role, "mission"),
+                    f"the mission in {file} {what}, not '{role}'", ("team", role, "mission")
                 )
             )
         missions[role] = m

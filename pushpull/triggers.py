@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from typing import ClassVar
 
 import numpy as np
@@ -51,6 +52,10 @@ class Trigger(Bound):
         """(role, state) pairs of other roles this trigger depends on (for team diagrams)."""
         return []
 
+    def leaves(self) -> list[Trigger]:
+        """The registered triggers this expression is made of (itself, for a registered one)."""
+        return [self]
+
     def _broadcast(self, p: Percepts, value: np.ndarray) -> np.ndarray:
         return value[:, None].repeat(self.n, axis=1)
 
@@ -58,8 +63,16 @@ class Trigger(Bound):
 class StateTable:
     """Global state ids of every role's states, for triggers that watch other roles."""
 
-    def __init__(self, ids: dict[str, dict[str, int]]):
+    def __init__(
+        self, ids: dict[str, dict[str, int]], groups: dict[str, dict[str, list[int]]] | None = None
+    ):
         self.ids = ids
+        self.groups = groups or {}  # role -> a state running a sub-mission -> the ids inside it
+
+    def lookup_all(self, role: str, state: str, field: str) -> list[int]:
+        """The ids of `state`: one, or every state inside it when it runs a sub-mission."""
+        inside = self.groups.get(role, {}).get(state)
+        return list(inside) if inside else [self.lookup(role, state, field)]
 
     def lookup(self, role: str, state: str, field: str) -> int:
         if role not in self.ids:
@@ -68,8 +81,9 @@ class StateTable:
             )
         table = self.ids[role]
         if state not in table:
+            known = [*table, *self.groups.get(role, {})]
             raise BindError(
-                field, f"role '{role}' has no state '{state}'{did_you_mean(state, table)}"
+                field, f"role '{role}' has no state '{state}'{did_you_mean(state, known)}"
             )
         return table[state]
 
@@ -156,7 +170,11 @@ class RoleState(Trigger):
     def __init__(self, params, world, agents, states):
         super().__init__(params, world, agents, states)
         self.ids = np.array(
-            [states.lookup(params.role, s, f"states.{i}") for i, s in enumerate(params.states)]
+            [
+                k
+                for i, s in enumerate(params.states)
+                for k in states.lookup_all(params.role, s, f"states.{i}")
+            ]
         )
         self.group = world.roles[params.role]
 
@@ -497,8 +515,7 @@ class Combined(Trigger):
             c.reset(batch)
 
     def leaves(self) -> list[Trigger]:
-        """The registered triggers this expression combines, depth first."""
-        return [x for c in self.children for x in (c.leaves() if isinstance(c, Combined) else [c])]
+        return [x for c in self.children for x in c.leaves()]
 
     def __call__(self, p: Percepts) -> np.ndarray:
         values = [c(p) for c in self.children]
@@ -535,3 +552,62 @@ BUILTIN_TRIGGERS = [
     MovedLess,
     Chance,
 ]
+
+
+class InScope(Trigger):
+    """A trigger of a transition from a state that runs a sub-mission, compiled into one from
+    each state inside it: time in state (`after`, `moved_less`) counts from entering the outer
+    state, not from the last move between its inner states."""
+
+    name = "in_scope"
+    stateful = True
+
+    def __init__(self, inner: Trigger, scope: np.ndarray, agents: slice):
+        self.inner = inner
+        self.scope = scope
+        self.agents = agents
+        self.n = agents.stop - agents.start
+        self.reset(0)
+
+    def reset(self, batch: int) -> None:
+        self.inner.reset(batch)
+        self._step = -1
+        self._clock = self._state = self._time = self._inside = None
+
+    def __call__(self, p: Percepts) -> np.ndarray:
+        state = p.state[:, self.agents]
+        time = p.time_in_state[:, self.agents]
+        inside = np.isin(state, self.scope)
+        if self._clock is None or p.step < self._step or self._clock.shape != state.shape:
+            clock = time
+        elif p.step == self._step:
+            clock = self._clock
+        else:
+            # An inner move restarts the state's clock; the outer state's runs on (one step).
+            changed = state != self._state
+            moved_inside = changed & self._inside & inside
+            clock = np.where(
+                changed,
+                np.where(moved_inside, self._clock + 1, time),
+                self._clock + time - self._time,
+            )
+        self._step, self._clock, self._state, self._time, self._inside = (
+            p.step,
+            clock,
+            state,
+            time,
+            inside,
+        )
+        view = copy.copy(p)
+        view.time_in_state = p.time_in_state.copy()
+        view.time_in_state[:, self.agents] = clock
+        return self.inner(view)
+
+    def describe(self) -> str:
+        return self.inner.describe()
+
+    def watches(self) -> list[tuple[str, str]]:
+        return self.inner.watches()
+
+    def leaves(self) -> list[Trigger]:
+        return self.inner.leaves()
