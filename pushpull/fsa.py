@@ -187,7 +187,7 @@ def mission_graph(
     Graph attributes: kind ("mission"), role, initial, description, file, clusters ({state:
     its sub-mission's file}).
     Node attributes: state, assemblage, description, urges, final, initial, behaviors (a list of
-    (label, gain) in assemblage order), cluster, runs.
+    (label, gain) in assemblage order), cluster, runs, path (the node's name in this graph).
     Edge attributes: triggers (texts, file order), transitions (indices into the transitions of
     the file that holds them), priorities (1 = tried first among the source state's
     transitions), label (the lines drawn on the edge), watches ((role, state) pairs the triggers
@@ -247,6 +247,7 @@ def _add_mission(
             "final": st.final,
             "initial": name == spec.initial and not prefix,
             "cluster": cluster,
+            "path": node,
             "leaving": 0,
         }
         if sub is None:

@@ -8,12 +8,12 @@ from typing import Any
 
 from pushpull.compile import Team, compile_team
 from pushpull.errors import Problem, SpecError
+from pushpull.reading import display_path
 from pushpull.registry import Registry
 from pushpull.runtime import RunResult, Runtime
 from pushpull.sim import Simulator
 from pushpull.spec import Scenario, load_mission, load_scenario
 from pushpull.target import Target
-from pushpull.reading import display_path
 
 
 def default_scenario_for(mission_file: Path, at: tuple[int, int] = (1, 1)) -> Path:

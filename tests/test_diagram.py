@@ -823,3 +823,53 @@ def test_diagram_colors_option(tmp_path, capsys, root):
     assert _fill_of(_by_id(out.read_bytes())["state:mark.FollowShill"]) == "#ff0000"
     assert main([*args, "--style", str(style)]) == 2
     assert "add --colors" in capsys.readouterr().err
+
+
+def test_the_label_checker_catches_a_label_beside_another_line():
+    from pushpull.diagram.geometry import Drawing, EdgeShape, Label, Style, line_seg
+
+    def edge(u, v, y, label_y):
+        lab = Label(["x"], 10.0, 4.0, 8.0)
+        lab.x, lab.y = 50.0, label_y
+        return EdgeShape(u, v, [line_seg((0.0, y), (100.0, y))], lab)
+
+    # Two parallel lines 20 pt apart; the first one's label sits 3 pt from the second.
+    style = Style()
+    ok = Drawing({}, [edge("a", "b", 0.0, 5.0), edge("c", "d", 20.0, 25.0)], style)
+    assert ok._misplaced_labels() == []
+    wrong = Drawing({}, [edge("a", "b", 0.0, 15.0), edge("c", "d", 20.0, 25.0)], style)
+    assert wrong._misplaced_labels() == ["the label of a->b lies nearer the line c->d than its own"]
+
+
+def test_nested_missions_are_drawn_with_a_frame_around_the_sub_mission(root, tmp_path):
+    from pushpull.diagram import write_diagram
+
+    g = mission_graph(load_mission(root / "missions/gallery/patrol_sentry.yaml"))
+    assert g.nodes["Patrol"]["runs"] == "patrol.yaml"
+    assert {n for n, c in g.nodes(data="cluster") if c == "Patrol"} == {
+        "Patrol/Go_a",
+        "Patrol/Go_b",
+    }
+    assert g.edges["Patrol", "Patrol/Go_a"]["kind"] == "enter"
+    # the exit state is drawn as the parent state it leads to
+    assert g.edges["Patrol/Go_b", "Guard"]["label"] == "(2) >= 3 mark in goal"
+    d = draw(g)
+    assert [c.title.lines for c in d.clusters] == [["patrol.yaml"]]
+    x0, y0, x1, y1 = d.clusters[0].rect
+    for n in ("Patrol/Go_a", "Patrol/Go_b"):
+        r = d.nodes[n].rect
+        assert x0 < r[0] and r[2] < x1 and y0 < r[1] and r[3] < y1
+    assert d.problems() == []
+    for fmt in ("svg", "tex", "dot", "mmd"):
+        write_diagram(g, tmp_path / f"p.{fmt}")
+    assert 'subgraph "cluster_Patrol"' in (tmp_path / "p.dot").read_text()
+    assert "dash pattern" in (tmp_path / "p.tex").read_text()
+    svg = (tmp_path / "p.svg").read_text()
+    assert "patrol.yaml" in svg and "<text" in svg  # real, searchable text
+
+
+def test_a_frame_counts_states_that_are_not_its_own(root):
+    g = mission_graph(load_mission(root / "missions/gallery/patrol_sentry.yaml"))
+    d = draw(g)
+    d.members[0] = ["Patrol/Go_a"]  # as if Go_b were an outsider
+    assert "state Patrol/Go_b lies in the frame of patrol.yaml" in d.problems()

@@ -86,6 +86,21 @@ def _draw(ax, d: Drawing) -> None:
             )
         )
         _text(ax, p.title, col["text"], weight="bold")
+    for c in d.clusters:
+        x0, y0, x1, y1 = c.rect
+        frame = FancyBboxPatch(
+            (x0, y0),
+            x1 - x0,
+            y1 - y0,
+            boxstyle="round,pad=0,rounding_size=5",
+            fc="none",
+            ec=col["panel"],
+            lw=0.6,
+            zorder=1,
+        )
+        frame.set_linestyle((0, (3.0, 2.0)))
+        ax.add_patch(frame)
+        _text(ax, c.title, col["text"])
     for e in d.edges:
         color = col["watch"] if e.kind == "watch" else col["edge"]
         segs, head = _with_head(e)

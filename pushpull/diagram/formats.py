@@ -25,7 +25,7 @@ from pushpull.diagram.geometry import (
     pretty,
 )
 from pushpull.diagram.layout import ARROW
-from pushpull.diagram.nodes import node_content, node_text, rule_offset
+from pushpull.diagram.nodes import node_content, node_subtitle, node_text, rule_offset
 
 _ENV: Environment | None = None
 
@@ -52,11 +52,29 @@ def header(g: nx.DiGraph) -> str:
     return f"FSA of the {g.graph['role']} mission ({g.graph['file']}), drawn by pushpull"
 
 
-def _roles(g: nx.DiGraph) -> list[tuple[str | None, list[str]]]:
+def role_groups(g: nx.DiGraph) -> list[tuple[str | None, list[str]]]:
     """(role, its nodes) per role; one group with role None for a mission graph."""
     if g.graph["kind"] != "team":
         return [(None, list(g.nodes))]
     return [(r, [n for n, d in g.nodes(data=True) if d["role"] == r]) for r in g.graph["roles"]]
+
+
+def sub_missions(g: nx.DiGraph, nodes: list[str]) -> list[tuple[str, str, list[str]]]:
+    """(node, frame title, the nodes inside) for each state among `nodes` running a sub-mission."""
+    out = []
+    for c in nodes:
+        data = g.nodes[c]
+        if not data.get("runs"):
+            continue
+        inner = data["path"] + "/"
+        inside = [
+            n
+            for n in nodes
+            if g.nodes[n].get("cluster", "") + "/" == inner
+            or g.nodes[n].get("cluster", "").startswith(inner)
+        ]
+        out.append((c, data["runs"], inside))
+    return out
 
 
 def _initial(g: nx.DiGraph, role: str | None) -> str:
@@ -66,7 +84,7 @@ def _initial(g: nx.DiGraph, role: str | None) -> str:
 def _transitions(g: nx.DiGraph, nodes: list[str]):
     keep = set(nodes)
     for u, v, data in g.edges(data=True):
-        if u in keep and v in keep and data.get("kind", "transition") == "transition":
+        if u in keep and v in keep and data.get("kind", "transition") in ("transition", "enter"):
             yield u, v, data
 
 
@@ -91,8 +109,9 @@ def dot_quote(text: str) -> str:
 def node_lines(data: dict, style: Style) -> list[str]:
     """A state's text as plain lines: name, assemblage (if it differs), detail rows."""
     lines = [data["state"]]
-    if data["assemblage"] != data["state"]:
-        lines.append(data["assemblage"])
+    subtitle = node_subtitle(data)
+    if subtitle is not None:
+        lines.append(subtitle)
     rows, notes = node_content(data, style)
     lines += [f"{name} × {gain}" for name, gain in rows]
     lines += notes
@@ -103,7 +122,7 @@ def to_dot(g: nx.DiGraph, style: Style, layout: str, direction: str, title: str 
     """Graphviz DOT text of a mission or team graph."""
     col = style.colors
     clusters = []
-    for role, nodes in _roles(g):
+    for role, nodes in role_groups(g):
         start = "__start" if role is None else f"__start.{role}"
         clusters.append(
             {
@@ -122,6 +141,10 @@ def to_dot(g: nx.DiGraph, style: Style, layout: str, direction: str, title: str 
                 "edges": [
                     {"u": u, "v": v, "label": "\n".join(edge_lines(d["label"]))}
                     for u, v, d in _transitions(g, nodes)
+                ],
+                "subs": [
+                    {"id": f"cluster_{c}", "label": title, "nodes": inside}
+                    for c, title, inside in sub_missions(g, nodes)
                 ],
             }
         )
@@ -188,7 +211,7 @@ def to_mermaid(g: nx.DiGraph, style: Style, direction: str, title: str | None) -
             base += "_"
         ids[n] = base
     clusters = []
-    for role, nodes in _roles(g):
+    for role, nodes in role_groups(g):
         entries = []
         for n in nodes:
             data = g.nodes[n]
@@ -383,6 +406,16 @@ def _tikz(d: Drawing, g: nx.DiGraph, stem: str, width: float, height: float) -> 
         }
         for p in d.panels
     ]
+    frames = [
+        {
+            "x0": _num(c.rect[0]),
+            "y0": _num(c.rect[1]),
+            "x1": _num(c.rect[2]),
+            "y1": _num(c.rect[3]),
+            **_tex_label(c.title),
+        }
+        for c in d.clusters
+    ]
     title = None
     if d.title is not None:
         title = {
@@ -422,6 +455,7 @@ def _tikz(d: Drawing, g: nx.DiGraph, stem: str, width: float, height: float) -> 
             edges=edges,
             labels=labels,
             panels=panels,
+            frames=frames,
             title=title,
             fmt_gain=fmt_gain,
         )

@@ -221,10 +221,19 @@ class Drawing:
     margin: float = 4.0
     fills: dict[str, str] = field(default_factory=dict)  # node -> fill, over the style's
     frames: dict[str, str] = field(default_factory=dict)  # role -> its panel's frame colour
+    #: Frames around the states of each sub-mission, titled with its file, and the states
+    #: inside each (in the same order).
+    clusters: list[Panel] = field(default_factory=list)
+    members: list[list[str]] = field(default_factory=list)
 
     def labels(self) -> list[tuple[str, Label]]:
-        out = [(f"{e.source}->{e.target}", e.label) for e in self.edges if e.label is not None]
+        out = [
+            (f"{e.source}->{e.target}", e.label)
+            for e in self.edges
+            if e.label is not None and any(e.label.lines)
+        ]
         out += [(f"panel {p.title.lines[0]}", p.title) for p in self.panels]
+        out += [(f"frame {c.title.lines[0]}", c.title) for c in self.clusters]
         if self.title is not None:
             out.append(("title", self.title))
         return out
@@ -242,7 +251,7 @@ class Drawing:
         for _, lab in self.labels():
             xs += [lab.rect[0], lab.rect[2]]
             ys += [lab.rect[1], lab.rect[3]]
-        for p in self.panels:
+        for p in [*self.panels, *self.clusters]:
             xs += [p.rect[0], p.rect[2]]
             ys += [p.rect[1], p.rect[3]]
         m = self.margin
@@ -257,7 +266,7 @@ class Drawing:
         for _, lab in self.labels():
             lab.x += dx
             lab.y += dy
-        for p in self.panels:
+        for p in [*self.panels, *self.clusters]:
             x0, y0, x1, y1 = p.rect
             p.rect = (x0 + dx, y0 + dy, x1 + dx, y1 + dy)
 
@@ -291,10 +300,51 @@ class Drawing:
                     continue
                 if any(n.contains(p, pad) for p in pts):
                     out.append(f"line {name} crosses state {n.id}")
+        out += self._misplaced_labels()
+        for c, inside in zip(self.clusters, self.members, strict=True):
+            title = c.title.lines[0]
+            for n in nodes:
+                if n.id not in inside and rects_overlap(n.rect, c.rect, -pad):
+                    out.append(f"state {n.id} lies in the frame of {title}")
+        return out
+
+    def _misplaced_labels(self, slack: float = 1.5) -> list[str]:
+        """Labels that lie nearer another line than their own, so a reader pairs them wrongly.
+
+        Distances run from the label's box to the nearest point of each line (0 when the line
+        touches the box); a line must be nearer by more than `slack` points to count.
+        """
+        out = []
+        lines = [e for e in self.edges if e.kind in ("transition", "enter")]
+        points = {id(e): e.points() for e in lines}
+        for e in lines:
+            if e.label is None or not any(e.label.lines):
+                continue
+            r = e.label.rect
+            own = _rect_distance(r, points[id(e)])
+            for o in lines:
+                if o is e or (o.source, o.target) == (e.source, e.target):
+                    continue
+                if _rect_distance(r, points[id(o)]) + slack < own:
+                    out.append(
+                        f"the label of {e.source}->{e.target} lies nearer the line "
+                        f"{o.source}->{o.target} than its own"
+                    )
+                    break
         return out
 
 
 # --- helpers ---------------------------------------------------------------------------------
+def _rect_distance(r: Rect, pts: list[Pt]) -> float:
+    """The distance from the box `r` to the nearest of `pts` (0 for a point inside)."""
+    best = math.inf
+    for x, y in pts:
+        dx = max(r[0] - x, 0.0, x - r[2])
+        dy = max(r[1] - y, 0.0, y - r[3])
+        best = min(best, math.hypot(dx, dy))
+    return best
+
+
 def rects_overlap(a: Rect, b: Rect, pad: float = 0.0) -> bool:
     return a[0] < b[2] + pad and b[0] < a[2] + pad and a[1] < b[3] + pad and b[1] < a[3] + pad
 

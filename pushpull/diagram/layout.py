@@ -700,7 +700,7 @@ def team(g: nx.DiGraph, style: Style, layout: str = "layered", direction: str = 
         sub.add_edges_from(
             (u, v, data)
             for u, v, data in g.edges(data=True)
-            if data["kind"] == "transition" and u in sub and v in sub
+            if data["kind"] in ("transition", "enter") and u in sub and v in sub
         )
         drawings.append((role, func(sub, style, direction)))
     nodes: dict[str, NodeShape] = {}

@@ -34,7 +34,10 @@ class TextItem:
     style: str = "normal"
 
 
-def _subtitle(data: dict) -> str | None:
+def node_subtitle(data: dict) -> str | None:
+    """The line under a state's name: its assemblage, or the file of the sub-mission it runs."""
+    if data.get("runs"):
+        return data["runs"]  # the sub-mission's file, drawn in a frame of its own
     return data["assemblage"] if data["assemblage"] != data["state"] else None
 
 
@@ -43,7 +46,7 @@ def node_content(data: dict, style: Style) -> tuple[list[tuple[str, str]], list[
     if not style.detail:
         return [], []
     rows = [(label, fmt_gain(gain)) for label, gain in data["behaviors"]]
-    notes = [] if rows else ["no behaviours"]
+    notes = [] if rows or data.get("runs") else ["no behaviours"]
     if data["urges"]:
         notes.append("urges others")
     return rows, notes
@@ -57,7 +60,7 @@ def node_shapes(g: nx.DiGraph, style: Style) -> dict[str, NodeShape]:
         shape = NodeShape(
             id=n,
             title=data["state"],
-            subtitle=_subtitle(data),
+            subtitle=node_subtitle(data),
             rows=rows,
             notes=notes,
             shape="box" if style.detail else style.shape,
