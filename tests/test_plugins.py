@@ -532,12 +532,16 @@ def test_the_tutorial_builds_a_working_plugin(tmp_path, monkeypatch, fresh_defau
     assert {
         "pushpull-walls/pyproject.toml",
         "pushpull-walls/src/pushpull_walls/__init__.py",
+        "pushpull-walls/src/pushpull_walls/triggers.py",
         "pushpull-walls/tests/test_conformance.py",
+        "pushpull-walls/tests/test_near_wall.py",
         "pushpull-walls/missions/mark.yaml",
+        "pushpull-walls/missions/shill.yaml",
     } <= set(files)
     for rel, body in files.items():
         (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
         (tmp_path / rel).write_text(body)
+    (tmp_path / "pushpull").symlink_to(ROOT)  # the page's folder holds a pushpull checkout
     project = tomllib.loads(files["pushpull-walls/pyproject.toml"])["project"]
     # What `pip install -e pushpull-walls` leaves behind: the sources and a dist-info.
     src = tmp_path / "pushpull-walls" / "src"
@@ -556,13 +560,24 @@ def test_the_tutorial_builds_a_working_plugin(tmp_path, monkeypatch, fresh_defau
         assert re.search(
             r"^AvoidWalls\s+behavior\s+pushpull-walls\s+0\.1\.0$", capsys.readouterr().out, re.M
         )
+        assert main(["behaviors", "show", "near_wall"]) == 0
+        assert "formula: min over walls" in capsys.readouterr().out
         # The tutorial's own tests.
-        ns: dict = {}
-        code = files["pushpull-walls/tests/test_conformance.py"]
-        exec(compile(code, "test_conformance.py", "exec"), ns)
-        for name, fn in ns.items():
-            if name.startswith("test_"):
-                fn()
+        for rel in ("tests/test_conformance.py", "tests/test_near_wall.py"):
+            ns: dict = {}
+            exec(compile(files[f"pushpull-walls/{rel}"], rel, "exec"), ns)
+            for name, fn in ns.items():
+                if name.startswith("test_"):
+                    fn()
+        # The trigger's mission: checked against the paper's world, drawn with its ranges.
+        shill = tmp_path / "pushpull-walls" / "missions" / "shill.yaml"
+        scenario = str(ROOT / "scenarios/default.yaml")
+        assert main(["mission", "validate", "--scenario", scenario, str(shill)]) == 0
+        svg = tmp_path / "shill.svg"
+        assert main(["mission", "diagram", str(shill), "-o", str(svg)]) == 0
+        assert "wall within 3 m" in svg.read_text() and "wall within 6 m" in svg.read_text()
+        assert main(["mission", "run", str(shill), "--scenario", scenario, "--json"]) == 0
+        capsys.readouterr()
         # The mission, validated and run in the paper's default world as the page says.
         mission = tmp_path / "pushpull-walls" / "missions" / "mark.yaml"
         assert main(["mission", "validate", str(mission)]) == 0

@@ -702,10 +702,16 @@ def team(g: nx.DiGraph, style: Style, layout: str = "layered", direction: str = 
             for u, v, data in g.edges(data=True)
             if data["kind"] in ("transition", "enter") and u in sub and v in sub
         )
-        drawings.append((role, func(sub, style, direction)))
+        part = func(sub, style, direction)
+        from pushpull.diagram.frames import add_frames  # frames use this module's labels
+
+        add_frames(part, g, list(sub.nodes))  # inside the panel, which is sized to hold them
+        drawings.append((role, part))
     nodes: dict[str, NodeShape] = {}
     edges: list[EdgeShape] = []
     panels: list[Panel] = []
+    clusters: list[Panel] = []
+    members: list[list[str]] = []
     cursor = 0.0
     frames = []
     for role, d in drawings:
@@ -734,7 +740,9 @@ def team(g: nx.DiGraph, style: Style, layout: str = "layered", direction: str = 
         panels.append(Panel(head, (fx0, fy0, fx1, fy1)))
         nodes.update(d.nodes)
         edges.extend(d.edges)
-    d = Drawing(nodes, edges, style, panels)
+        clusters += d.clusters
+        members += d.members
+    d = Drawing(nodes, edges, style, panels, clusters=clusters, members=members)
     for src, _, data in g.edges(data=True):
         if data.get("kind") != "watch":
             continue
