@@ -156,4 +156,4 @@ def fsa_data(role) -> dict[str, Any]:
     draw it from the run's files alone (pushpull.diagram.graph.graph_from_data reads it)."""
     from pushpull.diagram.graph import graph_data, mission_graph
 
-    return graph_data(mission_graph(role.mission, triggers=[t.trigger for t in role.transitions]))
+    return graph_data(mission_graph(role.mission, triggers=role.bound))

@@ -10,7 +10,7 @@ import pytest
 
 from pushpull.cli import main
 from pushpull.diagram import mission_graph
-from pushpull.run import scenario_with_mission, simulate
+from pushpull.run import scenario_with_mission, simulate, world_info
 from pushpull.spec import load_mission
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -30,14 +30,17 @@ GALLERY = [
 
 @pytest.mark.parametrize(("scenario", "mission", "labels"), GALLERY, ids=[g[1] for g in GALLERY])
 def test_a_gallery_mission_validates_runs_and_states_its_parameters(
-    scenario, mission, labels, capsys
+    scenario, mission, labels, capsys, tmp_path
 ):
     mfile = ROOT / "missions" / "gallery" / f"{mission}.yaml"
     sfile = ROOT / "scenarios" / "gallery" / f"{scenario}.yaml"
     assert main(["mission", "validate", "--scenario", str(sfile), str(mfile)]) == 0
     assert main(["scenario", "validate", str(sfile)]) == 0
-    capsys.readouterr()
+    out = tmp_path / "fsa.svg"  # labelled with the triggers bound in the scenario
+    assert main(["mission", "diagram", str(mfile), "--scenario", str(sfile), "-o", str(out)]) == 0
+    assert "warning" not in capsys.readouterr().err
     team, result = simulate(scenario_with_mission(mfile, sfile), steps=300, trials=2)
+    assert set(world_info(team)["fsa"]) == {r.name for r in team.roles}  # what replays draw
     assert result.steps_run.tolist() == [300, 300]
     role = next(r for r in team.roles if r.mission.file == mfile)
     occ = result.occupancy[:, role.first_state : role.first_state + len(role.state_names)]

@@ -92,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
             scenario = scenario_with_mission(Path(args.file), Path(args.scenario))
             team = compile_team(scenario)
             role = next(r for r in team.roles if r.name == load_mission(args.file).role)
-            g = mission_graph(role.mission, triggers=[t.trigger for t in role.transitions])
+            g = mission_graph(role.mission, triggers=role.bound)
         else:
             g = mission_graph(load_mission(args.file))
     else:
