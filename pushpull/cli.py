@@ -94,7 +94,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     style = check_options(args.animate, args.style, args.fps) if args.animate else None
     record = args.out is not None or args.animate is not None
-    vectors = _vectors_to_record(args, scenario, record)
+    kept = args.out is not None or Path(args.animate or "").suffix.lower() == ".html"
+    vectors = _vectors_to_record(args, scenario, kept)
     if vectors is False:
         return 2
     limit = args.steps or scenario.spec.steps
@@ -139,14 +140,17 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def _vectors_to_record(args: argparse.Namespace, scenario, record: bool):
-    """The robots whose vectors `mission run` records: None for none, False after an error."""
+    """The robots whose vectors `mission run` records: None for none, False after an error.
+
+    `record`: whether anything keeps them (the run folder, or a replay page).
+    """
     from pushpull.vectors import DEFAULT_ROBOTS, check_robots
 
     n = sum(rs.count for rs in scenario.spec.team.values())
     if args.vectors is not None and not record:
         print(
-            "pushpull: error: --vectors records into the run's files: add --out DIR or "
-            "--animate FILE",
+            "pushpull: error: --vectors records into the run's files or its replay page: add "
+            "--out DIR or --animate FILE.html",
             file=sys.stderr,
         )
         return False

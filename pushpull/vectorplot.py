@@ -108,11 +108,13 @@ def plot_vectors(trace: Trace, robot: int, steps: list[int] | None = None, style
         line.plot(t_axis, mag, color=key[label], lw=1.0, label=label)
     total = np.hypot(v.total[:-1, r, 0], v.total[:-1, r, 1])
     line.plot(t_axis, total, color=SUM_COLOR, lw=1.2, label="sum")
+    raised = False  # labels of steps close together alternate in height
     for j, t in enumerate(steps):
         line.axvline(t, color="0.3", ls="--", lw=0.8)
+        raised = j > 0 and t - steps[j - 1] < 0.04 * trace.n_steps and not raised
         line.annotate(
             f"({chr(97 + j)})",
-            (t, 1.0),
+            (t, 1.09 if raised else 1.0),
             xycoords=("data", "axes fraction"),
             ha="center",
             va="bottom",
@@ -124,7 +126,7 @@ def plot_vectors(trace: Trace, robot: int, steps: list[int] | None = None, style
     line.set_ylabel("|gain × vector|")
     line.spines[["top", "right"]].set_visible(False)
     line.set_title(
-        f"{trace.title}: robot {robot} ({role}), its behaviours' vectors", fontsize=10, pad=14
+        f"{trace.title}: robot {robot} ({role}), its behaviours' vectors", fontsize=10, pad=24
     )
     # One scale for every snapshot: the robot's typical largest vector reaches 70% of the way.
     mags = np.hypot(v.values[:-1, r, mine, 0], v.values[:-1, r, mine, 1]).ravel()

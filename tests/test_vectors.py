@@ -159,7 +159,13 @@ def test_mission_run_records_vectors_by_default_and_checks_the_robots(tmp_path, 
     assert main([*args, "--vectors", "6"]) == 2
     assert "no robot 6 in this team (robots are numbered 0 to 5)" in capsys.readouterr().err
     assert main(["mission", "run", str(MARK), "--steps", "5", "--vectors", "1"]) == 2
-    assert "add --out DIR or --animate FILE" in capsys.readouterr().err
+    assert "add --out DIR or --animate FILE.html" in capsys.readouterr().err
+    gif = tmp_path / "run.gif"  # a GIF draws no vectors: none are recorded for it
+    assert (
+        main(["mission", "run", str(MARK), "--steps", "5", "--animate", str(gif), "--vectors", "1"])
+        == 2
+    )
+    assert not gif.exists()
 
 
 def test_trace_plot_vectors_draws_a_following_marks_terms(tmp_path, capsys):
