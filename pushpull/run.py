@@ -97,11 +97,29 @@ def simulate(
     indices = list(range(trials)) if isinstance(trials, int) else list(trials)
     if target is not None and target.batch != len(indices):
         raise ValueError(f"the target runs {target.batch} trial(s) at once, not {len(indices)}")
+    if target is None:
+        check_memory(scenario, len(indices), steps or scenario.spec.steps, record)
     sim = target if target is not None else Simulator(scenario.spec, team.world, seed, indices)
     result = Runtime(team, sim, seed, indices).run(
         steps or scenario.spec.steps, record=record, on_step=on_step, vectors=vectors
     )
     return team, result
+
+
+def check_memory(scenario: Scenario, batch: int, steps: int, record: bool) -> None:
+    """Refuse (`TooBig`, at the scenario's team) a batch that would not fit in free memory."""
+    from pushpull.admission import admit, estimate_run
+
+    n = sum(rs.count for rs in scenario.spec.team.values())
+    admit(
+        estimate_run(scenario, batch, steps, record=record, csv=record and batch == 1),
+        scenario.doc.problem(("team",), "", key=True),
+        f"running {batch} trial{'s' if batch > 1 else ''} of {n:,} robots"
+        + (f" for {steps:,} recorded steps" if record else ""),
+        "Give fewer robots"
+        + (", fewer --steps, or leave out --out and --animate" if record else "")
+        + (", or fewer trials at once" if batch > 1 else ""),
+    )
 
 
 def summarize(team: Team, result: RunResult, trial: int = 0, **extra: Any) -> dict[str, Any]:

@@ -36,6 +36,15 @@ def _interrupt(signum, frame):
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    # SIGTERM ends a run as Ctrl-C does, from the start: the rows saved are kept and counted.
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        return _run(args)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _run(args: argparse.Namespace) -> int:
     from pushpull.experiment.cluster import ENV, ClusterError
     from pushpull.experiment.runner import ConditionFailed, make_plan, run, warm_up
     from pushpull.experiment.spec import load_experiment
@@ -55,7 +64,6 @@ def cmd_run(args: argparse.Namespace) -> int:
             f"seed {plan.seed}, step limit {steps}",
             file=sys.stderr,
         )
-    previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
         outcome = run(plan, out, workers=args.workers, quiet=args.quiet, scheduler=scheduler)
     except (StoreError, ClusterError) as exc:
@@ -75,8 +83,6 @@ def cmd_run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 130
-    finally:
-        signal.signal(signal.SIGTERM, previous)
     if outcome.ran == 0:
         print(f"nothing to run: all {outcome.total} trials are in {out / 'trials.csv'}")
         return 0

@@ -18,11 +18,13 @@ from __future__ import annotations
 import hashlib
 import os
 import tempfile
+import threading
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from pushpull.experiment.runner import Plan, run_condition
+from pushpull.errors import clip
+from pushpull.experiment.runner import ConditionFailed, Plan, run_condition
 from pushpull.experiment.spec import Experiment, load_experiment
 from pushpull.reading import read_text
 
@@ -73,7 +75,7 @@ def cluster_task(
     return index, rows, seconds
 
 
-def connect(address: str, timeout: float = 10.0):
+def connect(address: str, timeout: float = 8.0):
     """A dask.distributed Client of the scheduler at `address`; ClusterError if there is none."""
     try:
         from dask.distributed import Client
@@ -81,10 +83,32 @@ def connect(address: str, timeout: float = 10.0):
         raise ClusterError(
             "running on a cluster needs Dask: pip install 'pushpull-robotics[cluster]'"
         ) from None
-    try:
-        return Client(address, timeout=timeout)
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise ClusterError(f"no Dask scheduler answers at {address} ({exc})") from None
+    # Dask's own timeout covers the connection, not a scheduler that accepts it and then never
+    # answers: the client is made in a thread of its own, given `timeout` seconds in all.
+    result: dict[str, Any] = {}
+
+    def make() -> None:
+        try:
+            result["client"] = Client(address, timeout=timeout)
+        except BaseException as exc:  # reported below, in the caller's thread
+            result["error"] = exc
+
+    maker = threading.Thread(target=make, daemon=True, name="pushpull-connect")
+    maker.start()
+    maker.join(timeout)
+    if maker.is_alive():
+        raise ClusterError(
+            f"the scheduler at {clip(address, 100)} did not answer within {timeout:g} s (something "
+            "accepts connections there, but it does not speak Dask's protocol, or is stuck)"
+        )
+    exc = result.get("error")
+    if exc is not None:
+        if isinstance(exc, OSError | TimeoutError | ValueError | TypeError):
+            raise ClusterError(
+                f"no Dask scheduler answers at {clip(address, 100)} ({clip(str(exc), 300)})"
+            ) from None
+        raise exc
+    return result["client"]
 
 
 def threads(client) -> int:
@@ -128,9 +152,20 @@ def run_tasks(
         )
         for index, trials in parts
     ]
+    which = {fut.key: index for fut, (index, _) in zip(futures, parts, strict=True)}
     try:
         for fut in as_completed(futures):
-            index, rows, seconds = fut.result()
+            try:
+                index, rows, seconds = fut.result()
+            except ConditionFailed:
+                raise
+            except Exception as exc:  # lost workers (retried RETRIES times), a cancelled task
+                raise ClusterError(
+                    f"the cluster lost condition {which.get(fut.key, '?')}'s trials "
+                    f"({type(exc).__name__}: {clip(str(exc), 200) or 'no detail'}) after "
+                    f"{RETRIES} retries: are its workers still running? The trials that "
+                    "finished are saved; run the same command again to run the rest"
+                ) from None
             save(rows, index, seconds)
     except BaseException:
         client.cancel(futures)

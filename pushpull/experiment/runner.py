@@ -21,7 +21,8 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any, TextIO
 
-from pushpull import DISTRIBUTION
+from pushpull import DISTRIBUTION, admission
+from pushpull.admission import HEADROOM, ROW, Estimate, admit, estimate_run
 from pushpull.errors import SpecError
 from pushpull.experiment.grid import Condition
 from pushpull.experiment.overrides import fingerprint
@@ -54,6 +55,7 @@ class Plan:
     seeds: list[int]  # per condition
     agents: list[int]  # per condition: robots in the team (to start the biggest first)
     manifest: dict[str, Any]
+    trial_bytes: list[int] = field(default_factory=list)  # per condition: memory of one trial
 
 
 @dataclass
@@ -148,6 +150,10 @@ def make_plan(
     columns = result_columns(exp, checked[0][0].spec)
     seeds = [exp.seed_of(c, seed) for c in exp.conditions]
     agents = [sum(rs.count for rs in sc.spec.team.values()) for sc, _ in checked]
+    trial_bytes = [
+        estimate_run(sc, 1, steps if steps is not None else sc.spec.steps).total
+        for sc, _ in checked
+    ]
     files = [str(exp.file)] + [f for _, hook in checked for f in hook.files]
     try:
         version = metadata.version(DISTRIBUTION)
@@ -169,7 +175,7 @@ def make_plan(
         "factors": {f.name: [str(lv.label) for lv in f.levels] for f in exp.spec.factors},
         "pushpull": version,
     }
-    return Plan(exp, seed, trials, steps, columns, seeds, agents, manifest)
+    return Plan(exp, seed, trials, steps, columns, seeds, agents, manifest, trial_bytes)
 
 
 def default_workers() -> int:
@@ -262,6 +268,7 @@ def run(
     (pushpull.experiment.cluster; ClusterError if it cannot be reached).
     """
     t0, c0 = time.perf_counter(), time.process_time()
+    _admit_rows(plan)
     client = None
     if scheduler:  # before the folder is touched: a cluster that cannot be reached leaves none
         from pushpull.experiment import cluster
@@ -288,6 +295,8 @@ def _run(plan, store, client, workers, quiet, stream, scheduler, t0, c0) -> Outc
         if missing:
             tasks.append((cond.index, missing))
     tasks.sort(key=lambda t: -plan.agents[t[0]])  # the biggest teams first, for balance
+    if client is None:
+        tasks = _pieces(plan, tasks, workers or default_workers())
     total = len(plan.experiment.conditions) * plan.trials
     todo = sum(len(m) for _, m in tasks)
     if client is not None:
@@ -333,6 +342,43 @@ def _run(plan, store, client, workers, quiet, stream, scheduler, t0, c0) -> Outc
         folder=Path(out),
         per_condition_cpu=cpu,
     )
+
+
+def _admit_rows(plan: Plan) -> None:
+    """Refuse an experiment whose rows could not be kept, sorted and reported in memory."""
+    total = len(plan.experiment.conditions) * plan.trials
+    doc = plan.experiment.doc
+    admit(
+        Estimate({"rows": ROW * total}),
+        doc.problem(("trials",), ""),
+        f"an experiment of {total:,} trials",
+        "Give fewer trials or conditions, or split the experiment by --seed into several folders",
+    )
+
+
+def _pieces(plan: Plan, tasks: list[tuple[int, list[int]]], workers: int):
+    """Split conditions whose trials would not fit in memory as one batch into pieces that do
+    (a trial's row does not depend on the batch it runs in); refuse a single trial that does
+    not fit."""
+    free = admission.free_memory()
+    if free is None:
+        return tasks
+    room = HEADROOM * free / max(1, min(workers, len(tasks)))
+    out = []
+    for index, missing in tasks:
+        per = plan.trial_bytes[index] if plan.trial_bytes else 0
+        if per > HEADROOM * free:
+            cond = plan.experiment.conditions[index]
+            admit(
+                Estimate({"one trial": per}),
+                plan.experiment.doc.problem((), ""),
+                f"condition {index} ({cond.title})",
+                "Give fewer robots or steps in this condition",
+                free=free,
+            )
+        size = max(1, int(room // per)) if per else len(missing)
+        out += [(index, missing[k : k + size]) for k in range(0, len(missing), size)]
+    return out
 
 
 def _one(plan: Plan, index: int, missing: list[int]) -> tuple[list[dict[str, Any]], float]:
