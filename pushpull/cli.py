@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from pushpull.cliargs import number_list, print_problems, robot_list, whole_number
+from pushpull.cliargs import Parser, number_list, print_problems, robot_list, whole_number
 from pushpull.errors import SpecError
 
 
@@ -278,7 +278,7 @@ def _validate_parser(sub, kind: str, help: str) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="pushpull", description=__doc__)
+    parser = Parser(prog="pushpull", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
 
     mission = sub.add_parser("mission", help="run or check mission files")

@@ -29,14 +29,23 @@ def print_problems(exc: SpecError, seen: set | None = None) -> None:
         print(f"pushpull: {len(fresh) - MAX_PROBLEMS} more problems not shown", file=sys.stderr)
 
 
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose error messages are bounded: a huge argument is not echoed."""
+
+    def error(self, message: str):
+        super().error(clip(message, 500))
+
+
 def whole_number(minimum: int):
     """An argparse type: a whole number written in digits, at least `minimum`."""
 
     def parse(text: str) -> int:
-        value = int(text) if text.isascii() and text.isdigit() else None
+        digits = text.isascii() and text.isdigit() and len(text) <= 18
+        value = int(text) if digits else None
         if value is None or value < minimum:
             raise argparse.ArgumentTypeError(
-                f"must be a whole number of at least {minimum} (got '{clip(text, 40)}')"
+                f"must be a whole number of at least {minimum}, of at most 18 digits "
+                f"(got '{clip(text, 40)}')"
             )
         return value
 

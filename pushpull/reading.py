@@ -34,6 +34,15 @@ def display_path(path: str | Path) -> str:
     return str(p)
 
 
+def resolved(path: str | Path) -> Path:
+    """`path` made absolute with its links followed, or as far as they go: a link that loops
+    stays as it is (reading it then says so) instead of raising."""
+    try:
+        return Path(path).resolve()
+    except (RuntimeError, OSError):  # a symlink loop (RuntimeError before Python 3.13)
+        return Path(os.path.abspath(path))
+
+
 def size_text(n: float) -> str:
     """A byte count for people: 512 bytes, 3.2 MB, 1.5 GB."""
     if n < 1000:
@@ -204,5 +213,6 @@ __all__ = [
     "load_json",
     "read_bytes",
     "read_text",
+    "resolved",
     "size_text",
 ]

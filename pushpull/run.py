@@ -90,15 +90,15 @@ def simulate(
     are recorded at every step (see pushpull/vectors.py). `stop=False` runs the full step
     limit whatever the scenario's `stop_when` says.
     """
+    indices = list(range(trials)) if isinstance(trials, int) else list(trials)
+    if target is None:  # before compiling: a team too big for memory is not even built
+        check_memory(scenario, len(indices), steps or scenario.spec.steps, record)
     team = team or compile_team(scenario)
     if not stop:
         team = dataclasses.replace(team, stop_when=None)
     seed = scenario.spec.seed if seed is None else seed
-    indices = list(range(trials)) if isinstance(trials, int) else list(trials)
     if target is not None and target.batch != len(indices):
         raise ValueError(f"the target runs {target.batch} trial(s) at once, not {len(indices)}")
-    if target is None:
-        check_memory(scenario, len(indices), steps or scenario.spec.steps, record)
     sim = target if target is not None else Simulator(scenario.spec, team.world, seed, indices)
     result = Runtime(team, sim, seed, indices).run(
         steps or scenario.spec.steps, record=record, on_step=on_step, vectors=vectors

@@ -6,6 +6,7 @@ or a `SpecError` listing every problem found, each at its file, line and column.
 
 from __future__ import annotations
 
+import os
 import types
 import typing
 from collections.abc import Callable
@@ -19,7 +20,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from pushpull.errors import Problem, SpecError, did_you_mean
 from pushpull.fsa import Flat, flatten, mission_graph, state_graph
 from pushpull.params import check_given, substitute
-from pushpull.reading import display_path
+from pushpull.reading import display_path, resolved
 from pushpull.registry import Registry, default_registry
 from pushpull.triggers import COMBINATORS
 from pushpull.worldcheck import check_numbers, check_world
@@ -333,12 +334,21 @@ def _field_names(model: type[BaseModel] | None) -> list[str]:
     return [f.alias or n for n, f in model.model_fields.items()]
 
 
+#: The most schema problems reported for one document.
+MAX_ERRORS = 100
+
+
 def validate(model: type[BaseModel], data: Any, origin: Origin, problems: list[Problem]):
     """Validate `data` into `model`; on failure add located problems and return None."""
     try:
         return model.model_validate(data, strict=True)
     except ValidationError as exc:
-        for err in exc.errors():
+        errors = exc.errors()
+        if len(errors) > MAX_ERRORS:  # a file of thousands of mistakes: the first ones, a count
+            problems.append(
+                origin.problem(f"{len(errors) - MAX_ERRORS:,} more problems in this document")
+            )
+        for err in errors[:MAX_ERRORS]:
             loc = tuple(
                 p for p in err["loc"] if not (isinstance(p, str) and p.startswith("function-"))
             )
@@ -473,10 +483,10 @@ def _assemblage_files(
 ) -> list[Path]:
     files: list[Path] = []
     for i, entry in enumerate(entries):
-        p = (mission_file.parent / entry).resolve()
+        p = resolved(mission_file.parent / entry)
         if p.is_dir():
             files.extend(sorted([*p.glob("*.yaml"), *p.glob("*.yml")]))
-        elif p.is_file():
+        elif os.path.lexists(p):  # a file, or something the reading layer will name
             files.append(p)
         else:
             problems.append(
@@ -672,19 +682,19 @@ def _load_subs(
 ) -> dict[str, Mission]:
     """The sub-missions the states of `spec` run; their problems are located in their files."""
     subs: dict[str, Mission] = {}
-    here = path.resolve()
+    here = resolved(path)
     for name, st in spec.states.items():
         if st.mission is None:
             continue
         at = Origin(doc, ("states", name))
-        file = (path.parent / st.mission).resolve()
+        file = resolved(path.parent / st.mission)
         if file in (*running, here):
             chain = " -> ".join(display_path(p) for p in (*running, here, file))
             problems.append(
                 at.problem(f"the missions run each other in a circle: {chain}", ("mission",))
             )
             continue
-        if not file.is_file():
+        if not os.path.lexists(file):
             problems.append(
                 at.problem(f"no mission file '{st.mission}' (looked in {file})", ("mission",))
             )
@@ -760,11 +770,11 @@ def load_scenario(
     )
     missions: dict[str, Mission] = {}
     for role, rs in spec.team.items():
-        file = Path((override or {}).get(role) or (path.parent / rs.mission)).resolve()
-        if not Path(file).is_file():
+        file = resolved((override or {}).get(role) or (path.parent / rs.mission))
+        if not os.path.lexists(file):
             problems.append(
                 origin.problem(
-                    f"no mission file '{rs.mission}' (looked in {Path(file).resolve()})",
+                    f"no mission file '{rs.mission}' (looked in {file})",
                     ("team", role, "mission"),
                 )
             )

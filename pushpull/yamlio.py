@@ -62,6 +62,11 @@ MAX_DEPTH = 64
 MAX_KEY = 200
 #: The longest string value, in characters (descriptions included).
 MAX_TEXT = 65_536
+#: The most values (scalars, mappings, lists) a document may hold, aliases expanded.
+_MAX_NODES = 100_000
+_TOO_MANY = f"the document holds more than {_MAX_NODES:,} values (aliases expanded)"
+#: The longest line read, in characters (a longer one is refused before parsing).
+MAX_LINE = 100_000
 #: The largest integer magnitude: a signed 64-bit one, enough for any count or seed.
 MAX_INT = 2**63 - 1
 
@@ -89,13 +94,18 @@ class _Loader(Reader, Scanner, Parser, Composer, _CoreResolver):
         _CoreResolver.__init__(self)
         self._file = file
         self._depth = 0
+        self._nodes = 0
 
     def compose_node(self, parent, index):
         # PyYAML composes recursively: bound the depth before Python's recursion limit does.
         self._depth += 1
+        self._nodes += 1
         try:
             if self._depth > MAX_DEPTH:
                 raise _too_deep(self.peek_event(), self._file)
+            if self._nodes > _MAX_NODES:  # stop reading a huge document early, not at its end
+                mark = self.peek_event().start_mark
+                raise SpecError([Problem(self._file, mark.line + 1, mark.column + 1, _TOO_MANY)])
             return super().compose_node(parent, index)
         finally:
             self._depth -= 1
@@ -169,18 +179,13 @@ def _scalar(node: ScalarNode) -> Any:
     raise AssertionError(node.tag)
 
 
-_MAX_NODES = 200_000
-
-
 def _convert(node: Node, path: Path_, doc: Located, problems: list[Problem]) -> Any:
     if len(path) > MAX_DEPTH:
         # Only a recursive alias (`&a [*a]`) gets this deep: the composer bounds the rest.
         raise _too_deep(node, doc.file)
     if len(doc.nodes) >= _MAX_NODES:
         # Aliases can expand a small file into an enormous tree ("billion laughs").
-        raise SpecError(
-            [Problem(doc.file, *_pos(node), "the document is too large once aliases expand")]
-        )
+        raise SpecError([Problem(doc.file, *_pos(node), _TOO_MANY)])
     doc.nodes[path] = _pos(node)
     if node.tag not in _ALLOWED:
         line, col = _pos(node)
@@ -235,8 +240,27 @@ def _convert(node: Node, path: Path_, doc: Located, problems: list[Problem]) -> 
     return out
 
 
+def _long_line(text: str, file: str) -> None:
+    """Refuse a line longer than `MAX_LINE` before parsing: PyYAML crawls through such lines,
+    and no key or value of a document is that long. Says whether a key or a value is."""
+    if len(text) <= MAX_LINE:
+        return
+    for number, line in enumerate(text.split("\n"), start=1):
+        if len(line) > MAX_LINE:
+            colon = line.find(":")
+            if colon > MAX_KEY or (colon < 0 and line.lstrip()[:1] not in ("[", "{", "-", "#")):
+                size = colon if colon > 0 else len(line)
+                what = (
+                    f"a key of {size:,} characters; keys are names of at most {MAX_KEY} characters"
+                )
+            else:
+                what = f"a line of {len(line):,} characters; values are at most {MAX_TEXT:,} characters"
+            raise SpecError([Problem(file, number, 1, what)])
+
+
 def load_text(text: str, file: str) -> Located:
     """Parse YAML text into a `Located` document; raise `SpecError` for anything unreadable."""
+    _long_line(text, file)
     doc = Located(file=file, data=None)
     problems: list[Problem] = []
     loader = None

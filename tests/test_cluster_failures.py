@@ -91,9 +91,11 @@ def test_tasks_lost_past_their_retries_are_reported_not_a_traceback(tmp_path, mo
     f = _experiment(tmp_path)
     plan = make_plan(load_experiment(f))
     monkeypatch.setattr(cl, "cluster_task", _lost)
-    with distributed.LocalCluster(
-        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
-    ) as c:
-        with pytest.raises(cl.ClusterError, match="lost condition 0's trials"):
-            run(plan, tmp_path / "out", quiet=True, scheduler=c.scheduler_address)
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+        ) as c,
+        pytest.raises(cl.ClusterError, match="lost condition 0's trials"),
+    ):
+        run(plan, tmp_path / "out", quiet=True, scheduler=c.scheduler_address)
     assert (tmp_path / "out/trials.csv").read_text().count("\n") == 1  # the header only

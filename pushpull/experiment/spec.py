@@ -7,6 +7,7 @@ one level per factor; each runs `trials` trials of at most `steps` steps.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
@@ -17,6 +18,7 @@ from pushpull.compile import compile_team
 from pushpull.errors import Problem, SpecError
 from pushpull.experiment.grid import Condition, Level, condition_seed, expand
 from pushpull.experiment.overrides import Setting, SettingsHook, parse_setting
+from pushpull.reading import resolved
 from pushpull.registry import Registry, default_registry
 from pushpull.spec import Origin, Scenario, load_scenario, validate
 from pushpull.yamlio import Located, load_document, required_fields
@@ -184,8 +186,8 @@ def load_experiment(path: str | Path) -> Experiment:
     spec = validate(ExperimentSpec, doc.data, Origin(doc, ()), problems)
     if spec is None:
         raise SpecError(problems)
-    scenario_file = (path.parent / spec.scenario).resolve()
-    if not scenario_file.is_file():
+    scenario_file = resolved(path.parent / spec.scenario)
+    if not os.path.lexists(scenario_file):
         problems.append(
             doc.problem(
                 ("scenario",), f"no scenario file '{spec.scenario}' (looked in {scenario_file})"
