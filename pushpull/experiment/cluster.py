@@ -75,7 +75,7 @@ def cluster_task(
     return index, rows, seconds
 
 
-def connect(address: str, timeout: float = 8.0):
+def connect(address: str, timeout: float = 7.5):
     """A dask.distributed Client of the scheduler at `address`; ClusterError if there is none."""
     try:
         from dask.distributed import Client
@@ -95,10 +95,11 @@ def connect(address: str, timeout: float = 8.0):
 
     maker = threading.Thread(target=make, daemon=True, name="pushpull-connect")
     maker.start()
-    maker.join(timeout)
+    waited = timeout + 1.0  # Dask's own errors come a little after its timeout
+    maker.join(waited)
     if maker.is_alive():
         raise ClusterError(
-            f"the scheduler at {clip(address, 100)} did not answer within {timeout:g} s (something "
+            f"the scheduler at {clip(address, 100)} did not answer within {waited:g} s (something "
             "accepts connections there, but it does not speak Dask's protocol, or is stuck)"
         )
     exc = result.get("error")
