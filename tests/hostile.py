@@ -501,7 +501,7 @@ def cases() -> list[Case]:
                 str(
                     write(
                         d / "m.yaml",
-                        "role: mark\n" + "".join(f"f{i}: {i}\n" for i in range(20_000)),
+                        "role: mark\ninitial: a\n" + "".join(f"f{i}: {i}\n" for i in range(20_000)),
                     )
                 ),
             ],
