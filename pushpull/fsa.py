@@ -21,13 +21,14 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-import networkx as nx
 from pydantic import BaseModel
 
 from pushpull.registry import Registry, default_registry
 from pushpull.triggers import Combined, Trigger
 
 if TYPE_CHECKING:
+    import networkx as nx
+
     from pushpull.spec import Mission, TriggerNode
 
 SEP = "/"  # between a state running a sub-mission and the sub-mission's states
@@ -35,6 +36,8 @@ SEP = "/"  # between a state running a sub-mission and the sub-mission's states
 
 def state_graph(states: Iterable[str], edges: Iterable[tuple[str, str]]) -> nx.DiGraph:
     """States as nodes and (source, target) transitions as edges."""
+    import networkx as nx
+
     g = nx.DiGraph()
     g.add_nodes_from(states)
     g.add_edges_from(edges)
@@ -193,6 +196,8 @@ def mission_graph(
     transitions), label (the lines drawn on the edge), watches ((role, state) pairs the triggers
     depend on), kind ("transition" or "enter").
     """
+    import networkx as nx  # only diagrams and the run's FSA record need it: not validation
+
     registry = registry or default_registry()
     if isinstance(triggers, list):
         triggers = {id(n): t for n, t in zip(mission.triggers, triggers, strict=True)}

@@ -30,9 +30,12 @@ elementwise operations on the same numbers.
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.spatial import cKDTree
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
 
 #: The dense path serves teams of at most this many agents whose [B, N, N] arrays have at most
 #: DENSE_MAX_ENTRIES entries; larger ones use KD-trees (`choose`). Both limits are where the two
@@ -364,6 +367,13 @@ class DenseIndex:
         return found
 
 
+def _kdtree(points: np.ndarray) -> cKDTree:
+    """A KD-tree of `points`; scipy.spatial is imported here, by the first run that needs one."""
+    from scipy.spatial import cKDTree
+
+    return cKDTree(points, balanced_tree=False)
+
+
 class SparseIndex:
     """KD-trees over the agents of each trial, built on demand and kept for the step."""
 
@@ -377,7 +387,7 @@ class SparseIndex:
     def _tree(self, key, b: int, idx: np.ndarray) -> cKDTree:
         tree = self._trees.get((key, b))
         if tree is None:
-            tree = self._trees[(key, b)] = cKDTree(self.pos[b, idx], balanced_tree=False)
+            tree = self._trees[(key, b)] = _kdtree(self.pos[b, idx])
         return tree
 
     def query(self, rows, cols, radius=None, among=None) -> SparsePairs:
@@ -413,10 +423,7 @@ class SparseIndex:
                 ij = (np.arange(n)[:, None] * m + jl[None, :]).ravel()
             else:
                 reach = radius * _WIDEN
-                if among is None:
-                    tcols = self._tree(ckey, b, ci)
-                else:
-                    tcols = cKDTree(self.pos[b, ci[jl]], balanced_tree=False)
+                tcols = self._tree(ckey, b, ci) if among is None else _kdtree(self.pos[b, ci[jl]])
                 if rows_in_cols and among is None:
                     # One search among the columns; keep the directed pairs leaving a row agent.
                     pq = tcols.query_pairs(reach, output_type="ndarray")

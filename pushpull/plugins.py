@@ -7,13 +7,16 @@ import json
 import sys
 import typing
 from dataclasses import dataclass
-from typing import Any
-
-from pydantic import BaseModel
-from pydantic_core import PydanticUndefined
+from typing import TYPE_CHECKING, Any
 
 from pushpull.errors import did_you_mean
-from pushpull.registry import DISABLE_VARIABLE, Entry, Registry, default_registry
+
+# The parser (add_commands) is built for every command, `--help` included: pydantic and the
+# registry are imported by the commands that use them.
+if TYPE_CHECKING:
+    from pydantic import BaseModel
+
+    from pushpull.registry import Entry, Registry
 
 
 @dataclass(frozen=True)
@@ -45,6 +48,8 @@ _OPS = {
 
 def describe_params(model: type[BaseModel]) -> list[ParamInfo]:
     """The parameters of a Params model: name, type, default, constraints, description."""
+    from pydantic_core import PydanticUndefined
+
     out = []
     for name, f in model.model_fields.items():
         if f.default is not PydanticUndefined:
@@ -82,6 +87,8 @@ def _problem_lines(registry: Registry) -> list[str]:
 
 def cmd_list(args: argparse.Namespace) -> int:
     """Print every behaviour and trigger with its provider; plugin problems go to stderr."""
+    from pushpull.registry import DISABLE_VARIABLE, default_registry
+
     registry = default_registry()
     entries = registry.entries()
     if args.json:
@@ -135,6 +142,8 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 def cmd_show(args: argparse.Namespace) -> int:
     """Print one behaviour's or trigger's provider, documentation, formula and parameters."""
+    from pushpull.registry import default_registry
+
     registry = default_registry()
     kinds = [args.kind] if args.kind else ["behavior", "trigger"]
     found = [t[args.name] for t in (registry.behaviors, registry.triggers) if args.name in t]
@@ -203,5 +212,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 
 def warn_problems() -> None:
     """Print a warning on stderr for each plugin that could not be registered."""
+    from pushpull.registry import default_registry
+
     for p in default_registry().problems:
         print(f"pushpull: warning: {p}", file=sys.stderr)

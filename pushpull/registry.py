@@ -168,12 +168,21 @@ class Registry:
         """
         eps = md.entry_points() if eps is None else eps
         off = disabled_distributions(disable)
+        names: dict[int, tuple[str, str]] = {}  # id(distribution) -> (name, version)
+
+        def dist_of(ep: md.EntryPoint) -> tuple[str, str]:
+            # Each look-up of a distribution's metadata parses its METADATA file: once each.
+            dist = getattr(ep, "dist", None)
+            if id(dist) not in names:
+                names[id(dist)] = _dist(dist)
+            return names[id(dist)]
+
         added = 0
         for kind, group in GROUPS.items():
             offers: dict[str, list[Entry]] = {}
             declared_by_pushpull: set[str] = set()
-            for ep in sorted(eps.select(group=group), key=lambda e: (e.name, _dist(e)[0])):
-                provider, version = _dist(ep)
+            for ep in sorted(eps.select(group=group), key=lambda e: (e.name, dist_of(e)[0])):
+                provider, version = dist_of(ep)
                 if _normalized(provider) == _normalized(DISTRIBUTION):
                     declared_by_pushpull.add(ep.name)
                 elif _normalized(provider) in off:
@@ -246,11 +255,12 @@ class Registry:
         )
 
 
-def _dist(ep: md.EntryPoint) -> tuple[str, str]:
-    dist = getattr(ep, "dist", None)
+def _dist(dist: md.Distribution | None) -> tuple[str, str]:
+    """The name and version of `dist`, from one reading of its metadata."""
     if dist is None:
         return "(unknown distribution)", ""
-    return dist.metadata["Name"] or dist.name, dist.version
+    meta = dist.metadata
+    return meta["Name"] or dist.name, meta["Version"] or ""
 
 
 def _source(obj: Any) -> str:

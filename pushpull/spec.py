@@ -12,13 +12,12 @@ import typing
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
-import networkx as nx
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from pushpull.errors import Problem, SpecError, did_you_mean
-from pushpull.fsa import Flat, flatten, mission_graph, state_graph
+from pushpull.fsa import Flat, flatten, mission_graph
 from pushpull.params import check_given, substitute
 from pushpull.reading import display_path, resolved
 from pushpull.registry import Registry, default_registry
@@ -26,7 +25,10 @@ from pushpull.triggers import COMBINATORS
 from pushpull.worldcheck import check_numbers, check_world
 from pushpull.yamlio import Located, load_document, required_fields
 
-_STRICT = ConfigDict(extra="forbid", strict=True, populate_by_name=True)
+if TYPE_CHECKING:
+    import networkx
+
+_STRICT = ConfigDict(extra="forbid", strict=True, populate_by_name=True, defer_build=True)
 
 #: A hook the loaders call on each file's document before validating it, as
 #: `hook(doc, kind, problems)` with kind "scenario", "mission" or "assemblage". It returns the
@@ -285,7 +287,7 @@ class Mission:
     def role(self) -> str | None:
         return self.spec.role
 
-    def graph(self) -> nx.DiGraph:
+    def graph(self) -> networkx.DiGraph:
         """The mission's FSA: states as nodes, transitions as edges labelled with their trigger
         (see `pushpull.fsa.mission_graph`)."""
         return mission_graph(self)
@@ -524,6 +526,20 @@ def load_library(
     return out
 
 
+def _reachable(start: str, edges: list[tuple[str, str]]) -> set[str]:
+    """The states reachable from `start` (itself included) along the `edges`."""
+    after: dict[str, list[str]] = {}
+    for u, v in edges:
+        after.setdefault(u, []).append(v)
+    seen, todo = {start}, [start]
+    while todo:
+        for v in after.get(todo.pop(), ()):
+            if v not in seen:
+                seen.add(v)
+                todo.append(v)
+    return seen
+
+
 def _check_fsa(spec: MissionSpec, origin: Origin, problems: list[Problem]) -> None:
     states = spec.states
     if spec.initial not in states:
@@ -562,12 +578,9 @@ def _check_fsa(spec: MissionSpec, origin: Origin, problems: list[Problem]) -> No
                 exits.append((name, to))
     if spec.initial not in states:
         return
-    g = state_graph(
-        states,
-        [(t.from_, t.to) for t in spec.transitions if t.from_ in states and t.to in states] + exits,
-    )
-    reachable = nx.descendants(g, spec.initial) | {spec.initial}
-    leaving = {u for u, _ in g.edges}
+    edges = [(t.from_, t.to) for t in spec.transitions if t.from_ in states and t.to in states]
+    reachable = _reachable(spec.initial, edges + exits)
+    leaving = {u for u, _ in edges + exits}
     for name, st in states.items():
         if name not in reachable:
             problems.append(

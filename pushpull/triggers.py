@@ -94,7 +94,7 @@ def _inside(pos: np.ndarray, region) -> np.ndarray:
 
 
 class UrgedParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
     threshold: int | None = Field(
         default=None, ge=0, description="the same threshold for every agent"
     )
@@ -154,7 +154,7 @@ class Urged(Trigger):
 
 
 class RoleStateParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
     role: str = Field(description="the role watched")
     states: list[str] = Field(min_length=1, description="the states that count")
     count: int = Field(default=1, ge=1, description="how many agents of the role must be in them")
@@ -195,7 +195,7 @@ class RoleState(Trigger):
 
 
 class RoleParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
     role: str = Field(description="the role")
 
 
@@ -216,7 +216,7 @@ class RoleAbsent(Trigger):
 
 
 class AfterParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
     steps: int = Field(ge=0, description="steps spent in the current state")
 
 
@@ -235,7 +235,7 @@ class After(Trigger):
 
 
 class RegionParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
     region: str = Field(description="the region")
 
 
@@ -258,7 +258,7 @@ class InRegion(Trigger):
 
 
 class AllInRegionParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
     role: str = Field(description="the role whose agents must all be inside")
     region: str = Field(description="the region")
 
@@ -289,7 +289,7 @@ def _within(reach: float | None) -> str:
 
 
 class NearParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
     role: str = Field(description="the role of the robots that count")
     range: float = Field(gt=0, allow_inf_nan=False, description="how close they must be (m)")
     count: int = Field(default=1, ge=1, description="how many of them must be seen that close")
@@ -320,7 +320,7 @@ class Near(Trigger):
 
 
 class FarParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
     role: str = Field(description="the role of the robots that must be absent")
     range: float = Field(gt=0, allow_inf_nan=False, description="the radius kept clear (m)")
 
@@ -344,7 +344,7 @@ class Far(Trigger):
 
 
 class CountInRegionParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
     role: str = Field(description="the role whose robots are counted")
     region: str = Field(description="the region they are counted in")
     at_least: int | None = Field(default=None, ge=0, description="holds when the count is >= this")
@@ -396,7 +396,7 @@ class CountInRegion(Trigger):
 
 
 class NearObstacleParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
     range: float = Field(
         ge=0, allow_inf_nan=False, description="distance from the obstacle's surface (m)"
     )
@@ -423,7 +423,7 @@ class NearObstacle(Trigger):
 
 
 class MovedLessParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
     distance: float = Field(gt=0, allow_inf_nan=False, description="the least displacement (m)")
     steps: int = Field(ge=1, description="over this many steps")
 
@@ -474,7 +474,7 @@ class MovedLess(Trigger):
 
 
 class ChanceParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
     p: float = Field(ge=0, le=1, allow_inf_nan=False, description="probability per step")
 
 

@@ -24,7 +24,7 @@ class BindError(Exception):
 class NoParams(BaseModel):
     """For behaviours and triggers that take no parameters."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
 
 
 class Bound:

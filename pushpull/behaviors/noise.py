@@ -10,7 +10,7 @@ from pushpull.world import Percepts
 
 
 class WanderParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
     persistence: float = Field(
         default=1.0,
         ge=1.0,

@@ -12,7 +12,7 @@ from pushpull.world import Percepts
 
 
 class StayNearParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
     anchors: list[str] = Field(
         default_factory=lambda: ["start", "goal"], min_length=1, description="regions to stay near"
     )
@@ -42,7 +42,7 @@ class StayNear(Behavior):
 
 
 class GoToGoalParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
     goal: str = Field(default="goal", description="the region to head for")
 
 
@@ -62,7 +62,7 @@ class GoToGoal(Behavior):
 
 
 class AvoidObstacleParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
     sphere: float = Field(gt=0, description="max: radius of the obstacle detection sphere (m)")
     margin: float = Field(default=0.0, ge=0, description="safety margin added to the radius (m)")
     measured_from: Literal["surface", "center"] = Field(

@@ -10,7 +10,7 @@ from pushpull.world import Percepts
 
 
 class RepelParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
     sphere: float = Field(gt=0, description="R: radius of the repulsion sphere (m)")
     roles: list[str] | None = Field(
         default=None, description="roles of the robots that repel (all robots when omitted)"
@@ -45,7 +45,7 @@ class Repel(Behavior):
 
 
 class FollowShillParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
     sphere: float = Field(gt=0, description="R_S: radius of the attraction sphere (m)")
     role: str = Field(default="shill", description="the role whose closest seen member is followed")
 
@@ -76,7 +76,7 @@ class FollowShill(Behavior):
 
 
 class PursueParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
     distance: float = Field(ge=0, description="pursuit distance behind the centroid (m)")
     view: float | None = Field(
         default=None,

@@ -11,14 +11,23 @@ when it is missing.
 
 from __future__ import annotations
 
-from pushpull.robotarium.drive import RpsMissing, find_rps
-
 __all__ = ["RpsMissing", "find_rps", "robotarium_target"]
+
+
+def __getattr__(name: str):
+    # drive.py needs numpy: import it when its names are used, not with the package (the
+    # command line imports pushpull.robotarium.command to build its parser).
+    if name in ("RpsMissing", "find_rps"):
+        from pushpull.robotarium import drive
+
+        return getattr(drive, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def robotarium_target(scenario, seed: int | None = None, trial: int = 0, show: bool = False):
     """The compiled team of `scenario` and a RobotariumTarget for it (raises RpsMissing)."""
     from pushpull.compile import compile_team
+    from pushpull.robotarium.drive import find_rps
     from pushpull.robotarium.target import RobotariumTarget
 
     rps = find_rps()
