@@ -194,6 +194,8 @@ def _free_grid(spec, bounds):
 
 
 def _components(free: np.ndarray) -> np.ndarray:
+    if free.all():  # no obstacle: one part (and no scipy to import for validating it)
+        return free.astype(int)
     from scipy.ndimage import label
 
     labels, _ = label(free)

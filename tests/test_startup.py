@@ -45,6 +45,7 @@ def test_mission_validate_imports_no_library_it_does_not_use():
 
 
 def test_scenario_validate_imports_no_library_it_does_not_use():
+    # The paper's world has no obstacle: no connected parts to label (scipy.ndimage).
     mods = _imported_by(["scenario", "validate", "scenarios/default.yaml"])
     assert "pushpull.compile" in mods
     assert not set(HEAVY) & mods
