@@ -3,8 +3,8 @@
 This module sits below both the file formats (`pushpull.spec`) and the diagrams
 (`pushpull.diagram`): it reads loaded missions without importing the module that loads them.
 
-- `state_graph` is the bare structure (states and the transitions between them) that
-  validation checks for unreachable and trap states.
+- `reachable_states` follows the transitions from the initial state: validation reports the
+  states it does not reach (a plain search, so that validating needs no networkx).
 - `flatten` turns a mission whose states run sub-missions into the one flat machine the runtime
   executes: a state `Patrol` running `patrol.yaml` becomes the states `Patrol/GoA`,
   `Patrol/GoB`, ... Entering `Patrol` enters the sub-mission's initial state; a transition from
@@ -34,14 +34,18 @@ if TYPE_CHECKING:
 SEP = "/"  # between a state running a sub-mission and the sub-mission's states
 
 
-def state_graph(states: Iterable[str], edges: Iterable[tuple[str, str]]) -> nx.DiGraph:
-    """States as nodes and (source, target) transitions as edges."""
-    import networkx as nx
-
-    g = nx.DiGraph()
-    g.add_nodes_from(states)
-    g.add_edges_from(edges)
-    return g
+def reachable_states(start: str, edges: Iterable[tuple[str, str]]) -> set[str]:
+    """The states reachable from `start` (itself included) along (source, target) `edges`."""
+    after: dict[str, list[str]] = {}
+    for u, v in edges:
+        after.setdefault(u, []).append(v)
+    seen, todo = {start}, [start]
+    while todo:
+        for v in after.get(todo.pop(), ()):
+            if v not in seen:
+                seen.add(v)
+                todo.append(v)
+    return seen
 
 
 # --- flattening --------------------------------------------------------------------------------

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from pushpull.errors import Problem, SpecError, did_you_mean
-from pushpull.fsa import Flat, flatten, mission_graph
+from pushpull.fsa import Flat, flatten, mission_graph, reachable_states
 from pushpull.params import check_given, substitute
 from pushpull.reading import display_path, resolved
 from pushpull.registry import Registry, default_registry
@@ -526,20 +526,6 @@ def load_library(
     return out
 
 
-def _reachable(start: str, edges: list[tuple[str, str]]) -> set[str]:
-    """The states reachable from `start` (itself included) along the `edges`."""
-    after: dict[str, list[str]] = {}
-    for u, v in edges:
-        after.setdefault(u, []).append(v)
-    seen, todo = {start}, [start]
-    while todo:
-        for v in after.get(todo.pop(), ()):
-            if v not in seen:
-                seen.add(v)
-                todo.append(v)
-    return seen
-
-
 def _check_fsa(spec: MissionSpec, origin: Origin, problems: list[Problem]) -> None:
     states = spec.states
     if spec.initial not in states:
@@ -579,7 +565,7 @@ def _check_fsa(spec: MissionSpec, origin: Origin, problems: list[Problem]) -> No
     if spec.initial not in states:
         return
     edges = [(t.from_, t.to) for t in spec.transitions if t.from_ in states and t.to in states]
-    reachable = _reachable(spec.initial, edges + exits)
+    reachable = reachable_states(spec.initial, edges + exits)
     leaving = {u for u, _ in edges + exits}
     for name, st in states.items():
         if name not in reachable:
