@@ -18,24 +18,50 @@ from pushpull.runtime import RunResult
 def format_from_suffix(path: str | Path, formats, what: str) -> str:
     """The format named by `path`'s suffix; a SpecError naming `formats` when it is not one."""
     fmt = Path(path).suffix.lower().lstrip(".")
-    if fmt not in formats:
+    if fmt not in formats or Path(path).is_dir():
         known = ", ".join(f".{f}" for f in formats)
-        message = f"cannot write {what} as '.{fmt}'; name a file ending in {known}"
+        if Path(path).is_dir():
+            why = "is a folder"
+        elif not fmt:
+            why = "has no suffix to say the format"
+        else:
+            why = f"cannot write {what} as '.{fmt}'"
+        message = f"{why}; name a file ending in {known}"
         raise SpecError([Problem(str(path), 0, 0, message)])
     return fmt
 
 
 def write_atomic(path: Path, data: bytes) -> None:
-    """Write a file so that it is either absent, or complete: never half written."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    """Write a file so that it is either absent, or complete: never half written.
+
+    A failure to write (a full disk, no permission) is a SpecError naming the file, its size,
+    and that the file was left as it was.
+    """
+    tmp = None
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
+    except OSError as exc:
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
+        raise SpecError(
+            [
+                Problem(
+                    str(path),
+                    0,
+                    0,
+                    f"cannot write the file ({len(data):,} bytes): {exc.strerror or exc}; it is "
+                    "left as it was",
+                )
+            ]
+        ) from None
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
         raise
 
 
@@ -120,9 +146,16 @@ def write_run(out: Path, summary: dict[str, Any], team: Team, result: RunResult)
         files[FILE] = vectors.to_bytes()
     else:  # a vectors.npz left from an earlier run in this folder would not match the trace
         (out / FILE).unlink(missing_ok=True)
-    written = []
+    written: list[Path] = []
     for name, data in files.items():
-        write_atomic(out / name, data)
+        try:
+            write_atomic(out / name, data)
+        except SpecError as exc:
+            saved = ", ".join(p.name for p in written) or "none of the run's files"
+            [p] = exc.problems
+            raise SpecError(
+                [Problem(p.file, 0, 0, f"{p.message}; written before it: {saved}")]
+            ) from None
         written.append(out / name)
     return written
 

@@ -282,6 +282,41 @@ def cases() -> list[Case]:
                 )[-1],
             )
         )
+    for kind in ("fifo", "loop", "zero", "folder"):
+        add(
+            Case(
+                f"sub-mission is {kind}",
+                "special",
+                lambda d, k=kind: (
+                    project(d),
+                    special(d / "missions/sub.yaml", k),
+                    edit(
+                        d / "missions/pusher.yaml",
+                        "  Pause:\n    assemblage: Hold",
+                        "  Pause:\n    mission: sub.yaml",
+                    ),
+                    ["mission", "validate", str(d / "missions/pusher.yaml")],
+                )[-1],
+                needle=SAYS[kind],
+            )
+        )
+    add(
+        Case(
+            "sub-mission is a secret",
+            "disclosure",
+            lambda d: (
+                project(d),
+                write(d / "missions/sub.yaml", _secret_mapping()),
+                edit(
+                    d / "missions/pusher.yaml",
+                    "  Pause:\n    assemblage: Hold",
+                    "  Pause:\n    mission: sub.yaml",
+                ),
+                ["mission", "validate", str(d / "missions/pusher.yaml")],
+            )[-1],
+            needle="not a mission file",
+        )
+    )
     add(
         Case(
             "mission is /dev/zero",

@@ -316,9 +316,9 @@ class TrialStore:
         data = _line(self.columns) + b"".join(_line([r[c] for c in self.columns]) for r in rows)
         try:
             write_atomic(self.csv, data)
-        except OSError as exc:
+        except SpecError as exc:
             raise StoreError(
-                f"cannot sort {self.csv}: {exc.strerror or exc}; all {len(rows)} trials are "
+                f"cannot sort {self.csv}: {exc.problems[0].message}; all {len(rows)} trials are "
                 "saved there, unsorted"
             ) from None
 
