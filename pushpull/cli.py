@@ -93,24 +93,49 @@ def cmd_run(args: argparse.Namespace) -> int:
     from pushpull.progress import Progress
 
     style = check_options(args.animate, args.style, args.fps) if args.animate else None
-    record = args.out is not None or args.animate is not None
-    kept = args.out is not None or Path(args.animate or "").suffix.lower() == ".html"
+    if args.record is not None:
+        from pushpull.mcapfile import check_mcap_path
+
+        check_mcap_path(args.record)
+    record = args.out is not None or args.animate is not None or args.record is not None
+    kept = (
+        args.out is not None
+        or Path(args.animate or "").suffix.lower() == ".html"
+        or args.record is not None
+        or args.foxglove
+    )
     vectors = _vectors_to_record(args, scenario, kept)
     if vectors is False:
         return 2
+    live = None
+    if args.foxglove:
+        from pushpull.compile import compile_team
+        from pushpull.live import LiveViewError, start_live_view
+
+        team = team or compile_team(scenario)
+        try:
+            live = start_live_view(team, vectors, args)
+        except LiveViewError as exc:
+            print(f"pushpull: error: {exc}", file=sys.stderr)
+            return 2
     limit = args.steps or scenario.spec.steps
-    with Progress(limit, label="running", detail="1 trial", quiet=args.quiet) as progress:
-        team, result = simulate(
-            scenario,
-            seed=args.seed,
-            steps=args.steps,
-            record=record,
-            on_step=lambda t, active: progress.update(),
-            team=team,
-            target=target,
-            vectors=vectors,
-            stop=not args.no_stop,
-        )
+    try:
+        with Progress(limit, label="running", detail="1 trial", quiet=args.quiet) as progress:
+            team, result = simulate(
+                scenario,
+                seed=args.seed,
+                steps=args.steps,
+                record=record,
+                on_step=lambda t, active: progress.update(),
+                team=team,
+                target=target,
+                vectors=vectors,
+                stop=not args.no_stop,
+                watch=None if live is None else live.watch,
+            )
+    finally:
+        if live is not None:
+            live.close()
     summary = summarize(
         team, result, mission=str(args.mission), role=_role_of(scenario, args.mission)
     )
@@ -123,6 +148,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         from pushpull.traceplot import Trace
 
         frames = _animate(Trace.from_run(team, result), args.animate, args, style)
+    if args.record is not None:
+        from pushpull.mcapfile import write_mcap
+        from pushpull.style import load_style
+        from pushpull.traceplot import Trace
+
+        write_mcap(Trace.from_run(team, result), args.record, style or load_style(args.style))
     if args.json:
         print(json.dumps(summary))
     else:
@@ -136,6 +167,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             print(f"wrote      {args.out}/summary.json, trace.csv, trajectories.png{extra}")
         if frames is not None:
             print(f"wrote      {args.animate} ({frames} frames)")
+        if args.record is not None:
+            print(f"wrote      {args.record} ({result.trace_pos.shape[0]} steps, for Foxglove)")
     return 0
 
 
@@ -150,7 +183,7 @@ def _vectors_to_record(args: argparse.Namespace, scenario, record: bool):
     if args.vectors is not None and not record:
         print(
             "pushpull: error: --vectors records into the run's files or its replay page: add "
-            "--out DIR or --animate FILE.html",
+            "--out DIR or --animate FILE.html (or --record FILE.mcap, or --foxglove)",
             file=sys.stderr,
         )
         return False
@@ -311,6 +344,30 @@ def build_parser() -> argparse.ArgumentParser:
         "50 robots), none, or robot numbers like 0,3",
     )
     run.add_argument("--animate", metavar="FILE", help="watch the run: FILE.gif, .mp4 or .html")
+    run.add_argument(
+        "--record",
+        metavar="FILE.mcap",
+        help="record the run as MCAP, for Foxglove (docs/watching.md)",
+    )
+    run.add_argument(
+        "--foxglove",
+        action="store_true",
+        help="serve the run live to Foxglove on ws://127.0.0.1:PORT (needs the foxglove extra)",
+    )
+    run.add_argument(
+        "--foxglove-port",
+        type=whole_number(0),
+        default=8765,
+        metavar="PORT",
+        help="port of the live view on 127.0.0.1 (default 8765; 0: any free port)",
+    )
+    run.add_argument(
+        "--foxglove-rate",
+        type=whole_number(0),
+        default=30,
+        metavar="STEPS",
+        help="steps a second the live view sends at most (default 30; 0: as fast as they run)",
+    )
     _watch_options(run)
     run.set_defaults(func=cmd_run)
     _validate_parser(msub, "mission", "check mission files and the assemblages they use")
@@ -323,7 +380,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     trace = sub.add_parser("trace", help="figures and animations of a run written by --out")
     tsub = trace.add_subparsers(dest="action", required=True)
-    where = "a run folder written by 'mission run --out DIR', or its trace.csv"
+    where = (
+        "a run folder written by 'mission run --out DIR', its trace.csv, or a recording "
+        "written by 'mission run --record FILE.mcap'"
+    )
     tplot = tsub.add_parser("plot", help="paths over the arena and each robot's state over time")
     tplot.add_argument("trace", help=where)
     tplot.add_argument("-o", "--output", required=True, help="the figure: FILE.png, .svg or .pdf")

@@ -82,13 +82,15 @@ def simulate(
     target: Target | None = None,
     vectors: list[int] | None = None,
     stop: bool = True,
+    watch=None,
 ) -> tuple[Team, RunResult]:
     """Run `trials` trials (a count, or the trial indices) of a scenario in one batch.
 
     `target` drives something other than the simulator (built for `team`, with one trial per
     index: a hardware target takes trials=1). `vectors` names robots whose behaviours' vectors
     are recorded at every step (see pushpull/vectors.py). `stop=False` runs the full step
-    limit whatever the scenario's `stop_when` says.
+    limit whatever the scenario's `stop_when` says. `watch` is called at every step (see
+    Runtime.run): the live view.
     """
     indices = list(range(trials)) if isinstance(trials, int) else list(trials)
     if target is None:  # before compiling: a team too big for memory is not even built
@@ -101,7 +103,7 @@ def simulate(
         raise ValueError(f"the target runs {target.batch} trial(s) at once, not {len(indices)}")
     sim = target if target is not None else Simulator(scenario.spec, team.world, seed, indices)
     result = Runtime(team, sim, seed, indices).run(
-        steps or scenario.spec.steps, record=record, on_step=on_step, vectors=vectors
+        steps or scenario.spec.steps, record=record, on_step=on_step, vectors=vectors, watch=watch
     )
     return team, result
 
@@ -166,7 +168,23 @@ def world_info(team: Team) -> dict[str, Any]:
         "roles": {k: [s.start, s.stop] for k, s in w.roles.items()},
         "states": {r.name: r.state_names for r in team.roles},
         "fsa": {r.name: fsa_data(r) for r in team.roles},
+        "step_seconds": team.scenario.spec.motion.step_seconds,
+        "transitions": {r.name: transition_data(r) for r in team.roles},
     }
+
+
+def transition_data(role) -> list[dict[str, str]]:
+    """A role's transitions in the order the runtime tries them (the index a recording gives
+    for the transition that fired): from and to state, and the trigger's text."""
+    first = role.first_state
+    return [
+        {
+            "from": role.state_names[t.source - first],
+            "to": role.state_names[t.target - first],
+            "trigger": t.trigger.describe(),
+        }
+        for t in role.transitions
+    ]
 
 
 def fsa_data(role) -> dict[str, Any]:

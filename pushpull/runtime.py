@@ -70,6 +70,9 @@ class RunResult:
     vector_agents: list[int] | None = None  # the R robots recorded
     trace_terms: np.ndarray | None = None  # [T+1, B, R, K, 2] each term's weighted vector
     trace_total: np.ndarray | None = None  # [T+1, B, R, 2] their sum
+    # [T+1, B, N] the index (in the role's mission, file order) of the transition that brought
+    # each robot into its state at step t; -1 where it stayed. Filled with trace_state.
+    trace_fired: np.ndarray | None = None
 
 
 class Runtime:
@@ -126,6 +129,7 @@ class Runtime:
             self._columns.append(columns)
         self._n_columns = column
         self._tap: np.ndarray | None = None  # [B, N, K, 2] this step's terms, when recording
+        self._fired: np.ndarray | None = None  # [B, N] this step's transitions, when recording
 
     def _noise_at(self, step: int, n: int) -> np.ndarray:
         k = step % self._block
@@ -149,19 +153,26 @@ class Runtime:
         record: bool = False,
         on_step: Callable[[int, np.ndarray], None] | None = None,
         vectors: Sequence[int] | None = None,
+        watch: Callable[..., None] | None = None,
     ) -> RunResult:
-        """Run up to `steps` steps; `record` keeps positions and states of every step.
+        """Run up to `steps` steps; `record` keeps positions, states and transitions of every step.
 
         `vectors`: robots (agent indices) whose behaviours' weighted vectors and their sum are
-        kept for every step (None: none, and no cost).
+        kept for every step (None: none, and no cost). `watch(t, pos, state, fired, terms,
+        total)` is called at every step with what `record` keeps of it ([B, N, 2] positions,
+        [B, N] global state ids and transition indices) and, for the `vectors` robots, that
+        step's [B, R, K, 2] terms and [B, R, 2] sums (None without `vectors`): a live view.
         """
         team, world = self.team, self.team.world
         b, n = len(self.trials), world.n_agents
         chosen = None if vectors is None else np.asarray(sorted(set(vectors)), dtype=np.int64)
         if chosen is not None and len(chosen) and not 0 <= chosen[0] <= chosen[-1] < n:
             raise ValueError(f"vectors: robots are numbered 0 to {n - 1}, not {chosen.tolist()}")
-        trace_terms, trace_total = [], []
+        trace_terms, trace_total, trace_fired = [], [], []
         self._tap = None if chosen is None else np.zeros((b, n, self._n_columns, 2))
+        keep_fired = record or watch is not None
+        self._fired = np.full((b, n), -1, dtype=np.int16) if keep_fired else None
+        none_fired = np.full((b, n), -1, dtype=np.int16)
         self.target.reset()
         for role in team.roles:
             for asm in role.assemblages:
@@ -217,15 +228,22 @@ class Runtime:
             if t == steps or not (everyone or _any(active)):
                 if record:
                     trace_state.append(state.astype(np.int16))
+                    trace_fired.append(none_fired)
                 if chosen is not None:  # no motion at the last step
                     trace_terms.append(np.zeros((b, len(chosen), self._n_columns, 2), np.float32))
                     trace_total.append(np.zeros((b, len(chosen), 2), np.float32))
+                if watch is not None:
+                    last = (trace_terms[-1], trace_total[-1]) if chosen is not None else (None,) * 2
+                    watch(t, pos, state, none_fired, *last)
                 final_inside = inside
                 break
             # Stopped trials keep their last state, as they would if they had run alone.
             new_state = self._transitions(p, state)
+            fired = self._fired
             if not everyone:
                 new_state = np.where(active[:, None], new_state, state)
+                if fired is not None:
+                    fired = np.where(active[:, None], fired, -1).astype(np.int16)
             changed = new_state != state
             if _any(changed):
                 time_in = np.where(changed, 0, time_in)
@@ -235,6 +253,7 @@ class Runtime:
                 self._which = {}
             if record:
                 trace_state.append(state.astype(np.int16))
+                trace_fired.append(fired.copy())
             summed = self._vectors(p, state)
             if chosen is not None:
                 keep = active[:, None, None]
@@ -243,6 +262,9 @@ class Runtime:
                 )
                 trace_total.append(np.where(keep, summed[:, chosen], 0.0).astype(np.float32))
                 self._tap[:] = 0.0
+            if watch is not None:
+                last = (trace_terms[-1], trace_total[-1]) if chosen is not None else (None,) * 2
+                watch(t, pos, state, fired, *last)
             velocity = to_velocity(summed, self.motion)
             self.target.act(velocity, active)
             if hist is None:
@@ -253,7 +275,7 @@ class Runtime:
             if on_step is not None:
                 on_step(t, active)
         steps_run = np.where(active, t, steps_run)
-        self._tap = None
+        self._tap = self._fired = None
         return RunResult(
             seed=self.seed,
             trials=self.trials,
@@ -269,11 +291,14 @@ class Runtime:
             vector_agents=None if chosen is None else chosen.tolist(),
             trace_terms=None if chosen is None else np.stack(trace_terms),
             trace_total=None if chosen is None else np.stack(trace_total),
+            trace_fired=np.stack(trace_fired) if record else None,
         )
 
     def _transitions(self, p: Percepts, state: np.ndarray) -> np.ndarray:
         """Each agent takes the first transition (in file order) whose trigger holds."""
         new = state.copy()
+        if self._fired is not None:
+            self._fired[:] = -1
         for role in self.team.roles:
             if not role.transitions:
                 continue
@@ -281,7 +306,8 @@ class Runtime:
             cur = state[:, sl]
             moved = np.zeros(cur.shape, dtype=bool)
             out = new[:, sl]
-            for tr in role.transitions:
+            taken = None if self._fired is None else self._fired[:, sl]
+            for k, tr in enumerate(role.transitions):
                 at = (cur == tr.source) & ~moved
                 if not _any(at):
                     if tr.trigger.stateful:  # keeps its history current
@@ -289,6 +315,8 @@ class Runtime:
                     continue
                 fire = at & tr.trigger(p)
                 out[fire] = tr.target
+                if taken is not None:
+                    taken[fire] = k
                 moved |= fire
         return new
 

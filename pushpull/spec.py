@@ -200,6 +200,13 @@ class Motion(BaseModel):
         default="clip", description="clip: scale down when too long; normalize: always max_speed"
     )
     edges: Literal["clamp"] = Field(default="clamp", description="arena walls stop robots")
+    step_seconds: float = Field(
+        default=1.0,
+        gt=0,
+        le=3600,
+        description="seconds one step stands for: the time axis of MCAP recordings and the "
+        "live view (the model itself counts steps)",
+    )
 
 
 class Measure(BaseModel):

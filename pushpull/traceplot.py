@@ -43,6 +43,7 @@ class Trace:
     state: np.ndarray  # [T, N] int
     title: str = ""
     vectors: Vectors | None = None
+    fired: np.ndarray | None = None  # [T, N] the role's transition taken at t, -1 none
 
     @property
     def n_steps(self) -> int:
@@ -66,9 +67,9 @@ class Trace:
 
     def role_states(self) -> dict[str, list[str]]:
         """Each role (that has robots) and its states, in the order of the mission files."""
-        return {
-            r: list(self.world["states"][r]) for r, (a, b) in self.world["roles"].items() if b > a
-        }
+        from pushpull.scene import role_states
+
+        return role_states(self.world)
 
     def colors(self, style: Style) -> np.ndarray:
         """[T, N] '#rrggbb' strings: each robot's colour at each step."""
@@ -97,12 +98,20 @@ class Trace:
             state=np.asarray(result.trace_state[:, trial], dtype=np.int64) - offset,
             title=f"{spec.name}: seed {result.seed}, trial {result.trials[trial]}",
             vectors=Vectors.from_run(team, result, trial),
+            fired=None
+            if result.trace_fired is None
+            else np.asarray(result.trace_fired[:, trial], dtype=np.int64),
         )
 
     @classmethod
     def load(cls, path: str | Path) -> Trace:
-        """Read a run folder (or its trace.csv); every problem is a located `SpecError`."""
+        """Read a run folder, its trace.csv, or a recording FILE.mcap; every problem is a
+        located `SpecError`."""
         path = Path(path)
+        if path.suffix.lower() == ".mcap" and path.is_file():
+            from pushpull.mcapfile import read_mcap
+
+            return read_mcap(path)
         csv_path = path / "trace.csv" if path.is_dir() else path
         summary_path = csv_path.parent / "summary.json"
         hint = "give a folder written by 'pushpull mission run --out DIR', or its trace.csv"

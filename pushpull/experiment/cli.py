@@ -85,7 +85,7 @@ def _run(args: argparse.Namespace) -> int:
         return 130
     if outcome.ran == 0:
         print(f"nothing to run: all {outcome.total} trials are in {out / 'trials.csv'}")
-        return 0
+        return _record_trials(plan, out, args)
     rate = outcome.ran / outcome.wall_s if outcome.wall_s > 0 else float("inf")
     print(
         f"ran {outcome.ran} trials ({outcome.conditions} conditions) in {outcome.wall_s:.1f} s "
@@ -94,6 +94,17 @@ def _run(args: argparse.Namespace) -> int:
         + (f" ({outcome.before} were already done)" if outcome.before else "")
     )
     print(f"wrote {out / 'trials.csv'}")
+    return _record_trials(plan, out, args)
+
+
+def _record_trials(plan, out: Path, args: argparse.Namespace) -> int:
+    """With --record-trials K: the first K trials of each condition as MCAP recordings."""
+    if not args.record_trials:
+        return 0
+    from pushpull.experiment.recordings import record_trials
+
+    written = record_trials(plan, out / "recordings", args.record_trials, quiet=args.quiet)
+    print(f"wrote {len(written)} recordings in {out / 'recordings'} (MCAP, for Foxglove)")
     return 0
 
 
@@ -153,6 +164,14 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     run.add_argument(
         "--steps", type=whole_number(1), help="step limit per trial (default: the file's)"
+    )
+    run.add_argument(
+        "--record-trials",
+        type=whole_number(0),
+        default=0,
+        metavar="K",
+        help="also record the first K trials of each condition as MCAP files in "
+        "OUT/recordings, for Foxglove (default 0: none)",
     )
     run.add_argument("-q", "--quiet", action="store_true", help="no progress display")
     run.set_defaults(func=cmd_run)

@@ -1,0 +1,48 @@
+"""`experiment run --record-trials K`: the first K trials of each condition as MCAP files.
+
+A trial's numbers depend only on its condition's seed and its index, not on the batch it runs
+in (pushpull/seeding.py), so recording runs those trials again, one condition at a time, with
+every step kept; the recording is the trial trials.csv reports.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pushpull.mcapfile import write_mcap
+from pushpull.progress import Progress
+from pushpull.run import simulate
+from pushpull.style import default_style
+from pushpull.traceplot import Trace
+from pushpull.vectors import DEFAULT_ROBOTS
+
+
+def recording_name(condition: int, trial: int) -> str:
+    return f"condition-{condition}-trial-{trial}.mcap"
+
+
+def record_trials(plan, folder: Path, k: int, quiet: bool = False) -> list[Path]:
+    """Write `folder`/condition-C-trial-T.mcap for the first `k` trials of every condition."""
+    exp = plan.experiment
+    trials = list(range(min(k, plan.trials)))
+    folder.mkdir(parents=True, exist_ok=True)
+    style = default_style()
+    written = []
+    with Progress(len(exp.conditions), "recording", unit="conditions", quiet=quiet) as progress:
+        for cond, seed in zip(exp.conditions, plan.seeds, strict=True):
+            scenario, _ = exp.load(cond)
+            n = sum(rs.count for rs in scenario.spec.team.values())
+            team, result = simulate(
+                scenario,
+                seed=seed,
+                trials=trials,
+                steps=plan.steps,
+                record=True,
+                vectors=list(range(n)) if 0 < n <= DEFAULT_ROBOTS else None,
+            )
+            for b, trial in enumerate(trials):
+                path = folder / recording_name(cond.index, trial)
+                write_mcap(Trace.from_run(team, result, b), path, style)
+                written.append(path)
+            progress.update()
+    return written
