@@ -11,7 +11,17 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-HEAVY = ("scipy", "networkx", "matplotlib", "jinja2", "numpy.f2py", "rps", "dask")
+HEAVY = (
+    "scipy",
+    "networkx",
+    "matplotlib",
+    "jinja2",
+    "numpy.f2py",
+    "rps",
+    "dask",
+    "mcap",
+    "foxglove",
+)
 
 
 def _imported_by(argv: list[str]) -> set[str]:
