@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -108,7 +109,8 @@ class Trace:
         """Read a run folder, its trace.csv, or a recording FILE.mcap; every problem is a
         located `SpecError`."""
         path = Path(path)
-        if path.suffix.lower() == ".mcap" and path.is_file():
+        # Only existence is checked here: the reading layer names a FIFO, a device or a loop.
+        if path.suffix.lower() == ".mcap" and not path.is_dir() and os.path.lexists(path):
             from pushpull.mcapfile import read_mcap
 
             return read_mcap(path)
@@ -117,9 +119,9 @@ class Trace:
         hint = "give a folder written by 'pushpull mission run --out DIR', or its trace.csv"
         if not path.exists():
             raise SpecError([Problem(str(path), 0, 0, f"no such file or folder; {hint}")])
-        if not csv_path.is_file():
+        if not os.path.lexists(csv_path):
             raise SpecError([Problem(str(csv_path), 0, 0, f"no trace.csv here; {hint}")])
-        if not summary_path.is_file():
+        if not os.path.lexists(summary_path):
             raise SpecError(
                 [
                     Problem(

@@ -1047,6 +1047,27 @@ def cases() -> list[Case]:
     )
     add(
         Case(
+            "a recording that is a secret",
+            "disclosure",
+            lambda d: [
+                "trace",
+                "plot",
+                str(write(d / "r.mcap", _secret_mapping())),
+                "-o",
+                str(d / "f.png"),
+            ],
+        )
+    )
+    add(
+        Case(
+            "a recording that is a FIFO",
+            "special",
+            lambda d: ["trace", "plot", str(special(d / "r.mcap", "fifo")), "-o", str(d / "f.png")],
+            needle="named pipe",
+        )
+    )
+    add(
+        Case(
             "binary file",
             "disclosure",
             lambda d: [
