@@ -64,29 +64,38 @@ def test_report_from_a_small_experiment(runs, tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "wrote" in printed and "checks:" in printed
     text = (out / "report.md").read_text()
+    # The verdict opens the report, in words, then its evidence.
+    assert text.splitlines()[2].startswith("**Verdict: the replication ")
+    assert "20 of the paper's 30 cells, so it is not judged" in text
+    assert "verdict:" in printed and "X2 = " in printed
     for heading in (
         "# Replication report: mini",
-        "## Targets and findings",
-        "### The same checks for other seeds",
+        "## Verdict",
+        "## Findings at each seed",
         "## Table 1: proportion of 4 marks moved to the goal",
         "## Table 2: proportion of 12 marks moved to the goal",
         "## Tables 3 and 4: steps to move all 4 marks to the goal",
         "## Kruskal-Wallis per (environment, marks), conditions with shills",
         "## 4 marks against 12",
         "## Every condition",
-        "## Figures",
     ):
         assert heading in text, heading
     assert "48 of 48 trials" in text and "seed 11" in text and "| seed 12 |" in text
     # The paper's values stand beside this run's, e.g. Table 1, small object, 1P1S.
     assert "| Small object | 1P1S | 2 |" in text and "0.9/1 (0.15)" in text
     assert "Holm" in text and "Mann-Whitney" in text
-    # No large obstacle in this run: the checks that need all 30 cells cannot be met.
-    assert "| means_within | " in text  # the seeds table, one row per check
-    means = next(line for line in text.splitlines() if "mean proportions of Tables 1-2" in line)
-    assert "of 20 within" in means and ("not checked" in means or "**missed**" in means)
-    chance = next(line for line in text.splitlines() if "chance alone" in line)
-    assert "each of the 20 cells' trials" in chance and "10,000 draws" in chance
+    # Per cell: pooled over both seeds (2 + 2 trials), z and the Holm-adjusted p.
+    assert "| 4 | Small object | 1P1S | 4 |" in text
+    assert (
+        "| marks | environment | team | n | pooled: mean (sd) | paper: mean (sd) | SE | z |" in text
+    )
+    assert "means_within" not in text
+    assert "| pusher_alone | " in text  # the per-seed findings table
+    # Figures stand where they are discussed, each with a caption.
+    figure = text.index("![proportion_4_marks](proportion_4_marks.png)")
+    assert text.index("## Table 1") < figure < text.index("*Figure: mean proportion of 4 marks")
+    assert figure < text.index("## Table 2")
+    assert text.count("*Figure: ") == 5
     for stem in (
         "proportion_4_marks",
         "proportion_12_marks",

@@ -47,22 +47,31 @@ def test_holm_known_answer():
     assert out[0] == pytest.approx(0.02) and math.isnan(out[1])
 
 
-def test_chance_outside_known_answers():
-    # A cell whose trials all agree never differs; so does a tolerance no gap can pass.
-    c = stats.chance_outside([[0.5] * 20, [0.0, 1.0] * 10], [(20, 20), (20, 20)], 1.0)
-    assert c.per_cell == [0.0, 0.0] and c.expected == 0.0 and c.all_within == 1.0
-    # One trial a side from {0, 1}: the two means differ (by 1) exactly when the draws differ,
-    # with probability 1/2.
-    c = stats.chance_outside([[0.0, 1.0]], [(1, 1)], 0.1, draws=40_000)
-    assert c.per_cell[0] == pytest.approx(0.5, abs=0.01)
-    assert c.all_within == pytest.approx(0.5, abs=0.01) and c.expected == c.per_cell[0]
-    # Two such independent cells: neither differs in a quarter of the draws.
-    c = stats.chance_outside([[0.0, 1.0]] * 2, [(1, 1)] * 2, 0.1, draws=40_000)
-    assert c.expected == pytest.approx(1.0, abs=0.02)
-    assert c.all_within == pytest.approx(0.25, abs=0.01)
-    # The stream is fixed by the seed.
-    again = stats.chance_outside([[0.0, 1.0]] * 2, [(1, 1)] * 2, 0.1, draws=40_000)
-    assert again == c
+def test_means_test_known_answers():
+    # se = sqrt(0.2^2/40 + 0.2^2/20) = sqrt(0.003); the second cell has no spread at all, so
+    # its standard error is the floor (one mark of 4 in one of 20 trials).
+    t = stats.means_test(
+        [(0.6, 0.2, 40), (0.5, 0.0, 40)], [(0.5, 0.2, 20), (0.45, 0.0, 20)], [1 / 80, 1 / 80]
+    )
+    first, second = t.cells
+    assert first.se == pytest.approx(math.sqrt(0.003))
+    assert first.z == pytest.approx(0.1 / math.sqrt(0.003))
+    assert first.p == pytest.approx(2 * st.norm.sf(first.z))
+    assert second.se == 1 / 80 and second.z == pytest.approx(4.0)
+    assert t.x2 == pytest.approx(first.z**2 + 16.0) and t.df == 2
+    assert t.critical == pytest.approx(5.991, abs=1e-3)
+    assert t.p == pytest.approx(st.chi2.sf(t.x2, 2))
+    assert [c.p_holm for c in t.cells] == pytest.approx(stats.holm([first.p, second.p]))
+    assert t.significant == [1]
+    # An undefined run sd (one trial) counts as no spread.
+    one = stats.means_test([(0.5, math.nan, 1)], [(0.5, 0.1, 20)], [0.0])
+    assert one.cells[0].se == pytest.approx(0.1 / math.sqrt(20))
+
+
+def test_thirty_cells_limit_is_the_chi2_quantile():
+    from pushpull.experiment.verdict import stats_critical
+
+    assert stats_critical() == pytest.approx(43.77, abs=0.005)
 
 
 def test_pairwise_is_one_holm_family():
@@ -143,8 +152,6 @@ def _checks(run: Run) -> dict:
 
 def test_a_run_like_the_paper_meets_the_numeric_targets():
     checks = _checks(_run(_paper_like, _paper_steps))
-    assert checks["means_within"].met is True
-    assert "30 of 30 within" in checks["means_within"].here
     assert checks["medians_within"].met is True
     assert checks["pusher_alone"].met is True
     assert checks["twelve_never_all"].met is True
@@ -161,10 +168,7 @@ def test_missed_targets_say_by_how_much():
         return None if s is None else s * 1.10
 
     checks = _checks(_run(off, slow))
-    means = checks["means_within"]
-    assert means.met is False and "24 of 30 within" in means.here
-    assert "6 cells are more than 0.10 off" in means.gap
-    assert "beyond the tolerance" in means.gap
+    assert "means_within" not in checks  # the old per-seed target is gone: see the verdict
     medians = checks["medians_within"]
     assert medians.met is False and "+10.0%" in medians.here
     assert "4 of 4 medians are more than 5% off, the worst by 5.0 points" in medians.gap
@@ -212,3 +216,89 @@ def test_a_run_without_the_papers_columns_is_not_matched():
     ]
     a = analyse(run)
     assert a.unmatched and not a.checks
+
+
+# --- the verdict ------------------------------------------------------------------------------
+def _spread_like(marks, obstacle, team, i):
+    """Whole marks, spread like the paper's trials: quantiles of a beta distribution with the
+    paper's mean and sd (0.05 where none is printed), rounded to k / marks."""
+    cell = published().cell(marks, obstacle, team)
+    if cell is None:
+        return 0.0
+    mean, sd = cell[0], cell[2] if cell[2] is not None else 0.05
+    if sd == 0 or mean in (0.0, 1.0):
+        return mean
+    common = mean * (1 - mean) / sd**2 - 1
+    q = st.beta.ppf(((i % 20) + 0.5) / 20, mean * common, (1 - mean) * common)
+    return round(q * marks) / marks
+
+
+def _verdict(*runs: Run):
+    from pushpull.experiment.verdict import verdict
+
+    return verdict([analyse(r) for r in runs], published())
+
+
+def _seeded(run: Run, seed: int, folder: str) -> Run:
+    run.manifest["seed"] = seed
+    run.folder = Path(folder)
+    return run
+
+
+def test_a_run_like_the_paper_matches():
+    v = _verdict(
+        _seeded(_run(_spread_like, _paper_steps), 1, "a"),
+        _seeded(_run(_spread_like, _paper_steps), 2, "b"),
+    )
+    assert len(v.cells) == 30 and v.min_trials == 40
+    assert v.test.x2 < 20 and not v.holm_cells
+    assert v.findings == 6 and not v.findings_missed()
+    assert v.matches is True
+    # The three cells without a printed sd use the run's.
+    assert sum(not c.paper_sd_printed for c in v.cells) == 3
+
+
+def test_twenty_trials_a_cell_are_not_judged_and_two_seeds_are_pooled():
+    one = _seeded(_run(_spread_like, _paper_steps), 1, "a")
+    v = _verdict(one)
+    assert v.min_trials == 20 and v.matches is None
+    two = _seeded(_run(_spread_like, _paper_steps), 2, "b")
+    v = _verdict(one, two)
+    assert v.min_trials == 40 and v.seeds == [1, 2] and v.matches is True
+
+
+def test_the_same_seed_twice_is_counted_once():
+    a = _seeded(_run(_paper_like, _paper_steps), 1, "a")
+    b = _seeded(_run(_paper_like, _paper_steps), 1, "b")
+    v = _verdict(a, b)
+    assert v.min_trials == 20 and v.seeds == [1]
+    assert "seed 1 is already counted" in v.left_out[0]
+
+
+def test_a_shifted_cell_fails_the_verdict_and_is_named():
+    from pushpull.experiment.report import summary
+
+    def off(marks, obstacle, team, i):
+        shift = 0.3 if (marks, obstacle, team) == (12, "large", "1P2S") else 0.0
+        return max(0.0, _spread_like(marks, obstacle, team, i) - shift)
+
+    v = _verdict(_run(off, _paper_steps, n=40))
+    [bad] = v.holm_cells
+    assert bad.key == (12, "large", "1P2S") and bad.test.z < -5
+    # One cell far off fails the verdict even where the sum of squares stays under its limit.
+    assert v.x2_ok is True and v.matches is False
+    text = summary(v, published())[0]
+    assert "does not match" in text and "12 marks, big object, 1P2S" in text
+    assert "1 of the 30 means differ significantly" in text
+
+
+def test_a_finding_missed_at_one_seed_fails_the_verdict():
+    def moved(marks, obstacle, team, i):
+        if (team, obstacle, marks, i) == ("1P", "small", 4, 3):
+            return 0.25
+        return _spread_like(marks, obstacle, team, i)
+
+    good = _seeded(_run(_spread_like, _paper_steps), 1, "a")
+    bad = _seeded(_run(moved, _paper_steps), 2, "b")
+    v = _verdict(good, bad)
+    assert v.findings_missed() == [(2, "pusher_alone")] and v.matches is False

@@ -22,7 +22,6 @@ TEAMS_WITH_SHILLS = ("1P2S", "1P1S", "1S", "2S", "3S")  # the columns of Tables 
 PUSH_PULL = ("1P2S", "1P1S")
 PULL = ("1S", "2S", "3S")
 ALPHA = 0.05
-MEAN_TOLERANCE = 0.10  # each mean proportion within this of the paper's
 MEDIAN_TOLERANCE = 0.05  # each median of Tables 3-4 within this fraction of the paper's
 
 
@@ -282,6 +281,11 @@ class Check:
     gap: str = ""
     kind: str = "finding"  # "finding" or "target"
 
+    @property
+    def finding(self) -> bool:
+        """One of the paper's findings (a target is a number of ours, not the paper's claim)."""
+        return self.kind == "finding"
+
 
 @dataclass
 class Analysis:
@@ -295,8 +299,6 @@ class Analysis:
     kruskal: list[KruskalSection] = field(default_factory=list)
     marks: list[MarksComparison] = field(default_factory=list)
     checks: list[Check] = field(default_factory=list)
-    chance: stats.Chance | None = None  # how often an exact model would miss the means target
-    chance_cells: list[Key] = field(default_factory=list)  # the cells of chance.per_cell
 
 
 def fmt_p(p: float) -> str:
@@ -463,53 +465,6 @@ def _check_one_faster(steps: list[StepsComparison]) -> Check:
     return Check("one_shill_faster", what, paper, "; ".join(parts), not bad, "; ".join(bad))
 
 
-def _check_means(tables: dict[int, list[CellRow]]) -> Check:
-    what = (
-        f"each of the 30 mean proportions of Tables 1-2 within {MEAN_TOLERANCE:.2f} of the paper's"
-    )
-    rows = [r for t in tables.values() for r in t if r.difference is not None]
-    if not rows:
-        return Check(
-            "means_within", what, "Tables 1 and 2", "no matching cells", None, kind="target"
-        )
-    off = [r for r in rows if abs(r.difference) > MEAN_TOLERANCE + 1e-12]
-    worst = max(rows, key=lambda r: abs(r.difference))
-    here = (
-        f"{len(rows) - len(off)} of {len(rows)} within; largest gap {worst.difference:+.3f} "
-        f"(marks {worst.marks}, obstacle {worst.obstacle}, {worst.team})"
-    )
-    gap = ""
-    if off:
-        gap = (
-            f"{len(off)} cells are more than {MEAN_TOLERANCE:.2f} off (marked ✗ in Tables 1-2), "
-            f"the worst by {abs(worst.difference) - MEAN_TOLERANCE:.3f} beyond the tolerance"
-        )
-    return Check(
-        "means_within", what, "Tables 1 and 2", here, _met(not off, len(rows), 30), gap, "target"
-    )
-
-
-def means_by_chance(
-    cells: dict[Key, list[Trial]], tables: dict[int, list[CellRow]], pub: Published
-) -> tuple[list[Key], stats.Chance | None]:
-    """How often the means target would be missed if the paper's runs came from this model.
-
-    Each cell of Tables 1-2 that has a published mean is resampled from this run's own trials:
-    one set the size of this run's, one the size of the paper's.
-    """
-    keys = [
-        (r.marks, r.obstacle, r.team)
-        for t in tables.values()
-        for r in t
-        if r.difference is not None
-    ]
-    if not keys:
-        return [], None
-    values = [[t.proportion for t in cells[k]] for k in keys]
-    sizes = [(len(v), pub.trials) for v in values]
-    return keys, stats.chance_outside(values, sizes, MEAN_TOLERANCE)
-
-
 def _check_medians(steps: list[StepsComparison]) -> Check:
     what = f"the medians of Tables 3-4 within {100 * MEDIAN_TOLERANCE:.0f}% of the paper's"
     use = [s for s in steps if s.paper is not None]
@@ -563,7 +518,6 @@ def analyse(run: Run, pub: Published | None = None) -> Analysis:
     ]
     a.kruskal = kruskal_sections(cells)
     a.marks = marks_comparisons(cells)
-    a.chance_cells, a.chance = means_by_chance(cells, a.tables, pub)
     a.checks = [
         _check_pusher_alone(cells),
         _check_push_pull(a.kruskal),
@@ -571,7 +525,6 @@ def analyse(run: Run, pub: Published | None = None) -> Analysis:
         _check_twelve_never(cells),
         _check_one_faster(a.steps),
         _check_shills_same(a.kruskal),
-        _check_means(a.tables),
         _check_medians(a.steps),
     ]
     return a

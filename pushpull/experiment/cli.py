@@ -121,6 +121,16 @@ def cmd_report(args: argparse.Namespace) -> int:
     missed = sum(c.met is False for c in outcome.checks)
     unchecked = sum(c.met is None for c in outcome.checks)
     print(f"wrote {outcome.report} and {len(outcome.figures)} figure files")
+    v = outcome.verdict
+    if v is not None and v.test is not None:
+        word = {True: "matches", False: "does not match", None: "not judged"}[v.matches]
+        print(
+            f"verdict: {word} (X2 = {v.test.x2:.1f}, limit {v.test.critical:.2f}; "
+            f"{len(v.holm_cells)} Holm-significant cells; seeds {', '.join(map(str, v.seeds))})"
+        )
+        for criterion, ok, here in v.criteria:
+            status = "met" if ok else ("MISSED" if ok is False else "not judged")
+            print(f"  {status:<11} {criterion}: {here}")
     if outcome.checks:
         print(f"checks: {met} met, {missed} missed, {unchecked} not checked")
         for c in outcome.checks:

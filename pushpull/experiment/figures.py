@@ -14,6 +14,16 @@ from pushpull.experiment.published import Published
 
 TEAMS = (*TEAMS_WITH_SHILLS, "1P")
 FORMATS = ("png", "svg")
+#: The paper's values: open diamonds, unlike anything drawn for the run (bars, lines, boxes).
+PAPER_MARK = {
+    "marker": "D",
+    "markersize": 7,
+    "markerfacecolor": "white",
+    "markeredgecolor": "black",
+    "markeredgewidth": 1.5,
+    "linestyle": "none",
+    "zorder": 5,
+}
 
 
 def _save(fig: Figure, folder: Path, stem: str) -> list[Path]:
@@ -43,12 +53,13 @@ def proportion_figure(a: Analysis, pub: Published, marks: int, folder: Path) -> 
             cell = pub.cell(marks, obstacle, team)
             paper.append(cell[0] if cell else (0.0 if team == "1P" else np.nan))
         pos = x - 0.4 + width * (i + 0.5)
-        ax.bar(pos, mean, width, yerr=sd, capsize=2, label=team, color=f"C{i}", alpha=0.85)
-        ax.plot(pos, paper, "kD", markersize=4, label="paper" if i == 0 else None)
+        ax.bar(pos, mean, width, label=team, color=f"C{i}", alpha=0.85)
+        ax.errorbar(pos, mean, yerr=sd, fmt="none", ecolor="0.35", elinewidth=1, capsize=0)
+        ax.plot(pos, paper, label="paper's mean" if i == 0 else None, **PAPER_MARK)
     ax.set_xticks(x, [pub.obstacles.get(o, o) for o in OBSTACLES])
     ax.set_ylim(0, 1.3)
     ax.set_ylabel("proportion of marks in the goal")
-    ax.set_title(f"Mean proportion of {marks} marks moved (bars: this run, ± sd; ◆ paper)")
+    ax.set_title(f"Mean proportion of {marks} marks moved (bars: this run, lines ± sd)")
     ax.legend(ncol=len(TEAMS) + 1, fontsize=8, loc="upper center")
     return _save(fig, folder, f"proportion_{marks}_marks")
 
@@ -69,7 +80,7 @@ def steps_figure(a: Analysis, obstacle: str, folder: Path) -> list[Path]:
         ax.boxplot([d if d else [np.nan] for d in data], tick_labels=labels)
     else:
         ax.set_xticks([1, 2], labels)
-    ax.plot([1, 2], paper, "kD", label="paper's median")
+    ax.plot([1, 2], paper, label="paper's median", **PAPER_MARK)
     ax.set_ylabel("steps until every mark is in the goal")
     name = {"none": "no object", "small": "small object", "large": "big object"}[obstacle]
     ax.set_title(f"Steps to move all 4 marks ({name}, with the pusher)")

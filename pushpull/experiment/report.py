@@ -1,7 +1,8 @@
 """`pushpull experiment report`: report.md and figures from one or more results folders.
 
-The first folder is the run the tables describe. Further folders (the same experiment run with
-other seeds) are checked against the same findings and targets, in one table.
+The report opens with the verdict over every folder given (pooled; see verdict.py) in plain
+words, then its evidence: each cell's z test and the findings at each seed. The paper's tables
+that follow describe the first folder's run.
 """
 
 from __future__ import annotations
@@ -12,7 +13,6 @@ from pathlib import Path
 
 from pushpull.experiment import stats
 from pushpull.experiment.analysis import (
-    MEAN_TOLERANCE,
     Analysis,
     CellRow,
     Check,
@@ -28,6 +28,7 @@ from pushpull.experiment.figures import (
     steps_figure,
 )
 from pushpull.experiment.published import Published, published
+from pushpull.experiment.verdict import CELLS, Verdict, verdict
 from pushpull.output import write_atomic
 
 
@@ -38,6 +39,7 @@ class ReportOutcome:
     report: Path
     figures: list[Path]
     checks: list[Check]
+    verdict: Verdict | None = None
 
 
 def _f(x: float, digits: int = 3) -> str:
@@ -83,25 +85,6 @@ def _checks_section(a: Analysis) -> list[str]:
     return _table(["#", "kind", "check", "paper", "this run", "status", "gap"], rows)
 
 
-def _chance_section(a: Analysis) -> list[str]:
-    c = a.chance
-    if c is None:
-        return []
-    ranked = sorted(zip(c.per_cell, a.chance_cells, strict=True), key=lambda x: -x[0])
-    prone = ", ".join(
-        f"{m} marks, obstacle {o}, {t} ({100 * share:.0f}%)" for share, (m, o, t) in ranked[:3]
-    )
-    return [
-        f"How often chance alone misses the means target: resampling each of the "
-        f"{len(c.per_cell)} cells' trials of this run into two sets (as many trials as here, "
-        f"and as the paper's), as though the paper's runs had come from exactly this model "
-        f"({c.draws:,} draws), {c.expected:.1f} of the {len(c.per_cell)} means differ by more "
-        f"than {MEAN_TOLERANCE:.2f} on average, and all are within in {100 * c.all_within:.0f}% "
-        f"of draws. The cells most prone to it: {prone}.",
-        "",
-    ]
-
-
 def _seeds_section(main: Analysis, others: list[Analysis]) -> list[str]:
     runs = [main, *others]
     header = ["check", *(f"seed {r.run.manifest['seed']}" for r in runs)]
@@ -120,7 +103,6 @@ def _proportion_section(a: Analysis, pub: Published, marks: int) -> list[str]:
     cell: CellRow
     for cell in a.tables.get(marks, []):
         d = cell.difference
-        flag = "" if d is None or abs(d) <= MEAN_TOLERANCE + 1e-12 else " ✗"
         rows.append(
             [
                 _env(pub, cell.obstacle),
@@ -128,7 +110,7 @@ def _proportion_section(a: Analysis, pub: Published, marks: int) -> list[str]:
                 str(cell.here.n) if cell.here else "0",
                 _summary(cell.here),
                 _paper(cell.paper),
-                (f"{d:+.3f}" if d is not None else "–") + flag,
+                f"{d:+.3f}" if d is not None else "–",
             ]
         )
     return _table(
@@ -278,13 +260,155 @@ def _conditions_section(a: Analysis) -> list[str]:
     )
 
 
-def render(a: Analysis, pub: Published, others: list[Analysis], figures: list[Path]) -> str:
+def _cell_name(pub: Published, key) -> str:
+    marks, obstacle, team = key
+    return f"{marks} marks, {_env(pub, obstacle).lower()}, {team}"
+
+
+def summary(v: Verdict, pub: Published) -> list[str]:
+    """The verdict in plain words: what matches, what does not, and what to do next."""
+    t = v.test
+    if t is None:
+        return ["**Verdict: not judged.** No folder holds the paper's cells.", ""]
+    seeds = ", ".join(str(s) for s in v.seeds)
+    pooled = (
+        f"{len(v.runs)} seed{'s' if len(v.runs) != 1 else ''} ({seeds}) pooled, "
+        f"{v.min_trials} or more trials per cell"
+    )
+    head = {True: "matches the paper", False: "does not match the paper", None: "not judged"}
+    out = [f"**Verdict: the replication {head[v.matches]}** ({pooled})."]
+    together = (
+        f"Taken together, the {t.df} published means differ from this model's "
+        + ("no more than chance explains" if t.x2 <= t.critical else "by more than chance explains")
+        + f": X2 = {t.x2:.1f} against a limit of {t.critical:.2f} (p = {t.p:.2g})."
+    )
+    out.append(together)
+    holm = sorted(v.holm_cells, key=lambda c: -abs(c.test.z))
+    if holm:
+        listed = "; ".join(
+            f"{_cell_name(pub, c.key)}: {c.test.mean_run:.3f} against the paper's "
+            f"{c.test.mean_paper:.3f} (z = {c.test.z:+.1f})"
+            for c in holm
+        )
+        out.append(
+            f"{len(holm)} of the {len(v.cells)} means differ significantly on their own "
+            f"(Holm's correction over the {len(v.cells)} tests): {listed}."
+        )
+    else:
+        out.append("No single mean differs significantly after Holm's correction.")
+    worst = sorted(v.cells, key=lambda c: -c.test.z * c.test.z)[:3]
+    if worst and t.x2 > t.critical:
+        share = sum(c.test.z**2 for c in worst) / t.x2 if t.x2 else 0.0
+        out.append(
+            f"The three largest contributions ({', '.join(_cell_name(pub, c.key) for c in worst)}) "
+            f"make {100 * share:.0f}% of X2."
+        )
+    missed = v.findings_missed()
+    if v.findings < 6:
+        out.append(f"Only {v.findings} of the paper's six findings can be checked in this design.")
+    elif missed:
+        by: dict[str, list[str]] = {}
+        for seed, key in missed:
+            by.setdefault(key, []).append(str(seed))
+        out.append(
+            "Findings that fail: "
+            + "; ".join(
+                f"`{k}` at seed{'s' if len(ss) > 1 else ''} {', '.join(ss)}" for k, ss in by.items()
+            )
+            + f"; the other {v.findings - len(by)} hold at every seed."
+        )
+    else:
+        out.append(f"All {v.findings} findings hold at every seed.")
+    if len(v.cells) < CELLS:
+        out.append(f"The run has {len(v.cells)} of the paper's {CELLS} cells, so it is not judged.")
+    if v.cells and v.min_trials < 40:
+        out.append(
+            f"A cell has {v.min_trials} trials; the verdict needs 40: give the report a run of "
+            "the experiment at another seed as well (`experiment run ... --seed N`)."
+        )
+    if v.left_out:
+        out.append("Not pooled: " + "; ".join(v.left_out) + ".")
+    return [" ".join(out), ""]
+
+
+def _verdict_section(v: Verdict, pub: Published) -> list[str]:
+    yes = {True: "met", False: "**missed**", None: "not judged"}
+    out = _table(["criterion", "status", "these runs"], [[c, yes[m], h] for c, m, h in v.criteria])
+    out += [
+        "Per cell, z = (mean here - paper's mean) / sqrt(sd_here^2 / n_here + sd_paper^2 / "
+        f"{pub.trials}), with the standard error floored at one mark in one trial, "
+        f"1 / (marks x {pub.trials}); where the paper prints no sd (marked *) this run's stands "
+        "in. p is two-sided (normal); Holm p is adjusted over all the cells together.",
+        "",
+    ]
+    rows = []
+    for c in v.cells:
+        t = c.test
+        rows.append(
+            [
+                str(c.key[0]),
+                _env(pub, c.key[1]),
+                c.key[2],
+                str(t.n_run),
+                f"{t.mean_run:.3f} ({t.sd_run:.3f})",
+                f"{t.mean_paper:.3f} ({t.sd_paper:.3f}{'' if c.paper_sd_printed else '*'})",
+                f"{t.se:.4f}",
+                f"{t.z:+.2f}",
+                fmt_p(t.p),
+                fmt_p(t.p_holm) + (" ✗" if c.significant else ""),
+            ]
+        )
+    out += _table(
+        [
+            "marks",
+            "environment",
+            "team",
+            "n",
+            "pooled: mean (sd)",
+            "paper: mean (sd)",
+            "SE",
+            "z",
+            "p",
+            "Holm p",
+        ],
+        rows,
+    )
+    return out
+
+
+def _figure(figures: list[Path], stem: str, caption: str) -> list[str]:
+    """The figure `stem` (if written) with its caption, where the text discusses it."""
+    if not any(f.stem == stem and f.suffix == ".png" for f in figures):
+        return []
+    return [f"![{stem}]({stem}.png)", "", f"*Figure: {caption}*", ""]
+
+
+PROPORTION_CAPTION = (
+    "mean proportion of {marks} marks in the goal per environment and team (after the paper's "
+    "Figure {n}). Bars: this run's mean, with a line of ± one sd; open diamonds: the paper's "
+    "mean."
+)
+STEPS_CAPTION = (
+    "steps until all 4 marks were in the goal, {env}, 1 pusher with 1 shill against 1 pusher "
+    "with 2 (after the paper's Figure {n}). Boxes: this run's trials where every mark arrived; "
+    "open diamonds: the paper's medians."
+)
+
+
+def render(
+    a: Analysis,
+    pub: Published,
+    others: list[Analysis],
+    figures: list[Path],
+    v: Verdict | None = None,
+) -> str:
     """The text of report.md."""
     m = a.run.manifest
     done = len(a.run.trials)
-    lines = [
-        f"# Replication report: {m.get('name', 'experiment')}",
-        "",
+    lines = [f"# Replication report: {m.get('name', 'experiment')}", ""]
+    if v is not None and not a.unmatched:
+        lines += summary(v, pub)
+    lines += [
         f"Results in `{a.run.folder}`: {done} of {a.run.expected} trials"
         + ("" if a.run.complete else " (**incomplete**: finish the run first)")
         + f"; {len(m['conditions'])} conditions, {m['trials']} trials each, seed {m['seed']}, "
@@ -298,36 +422,35 @@ def render(a: Analysis, pub: Published, others: list[Analysis], figures: list[Pa
         "standard deviations, ddof = 1).",
         "",
     ]
+    for o in others:
+        if not o.run.complete:
+            lines += [f"Note: `{o.run.folder}` is incomplete.", ""]
     if a.unmatched:
-        lines += [
-            "The paper's tables and checks are left out: " + a.unmatched + ".",
-            "",
-        ]
+        lines += ["The paper's tables and checks are left out: " + a.unmatched + ".", ""]
     else:
-        lines += ["## Targets and findings", "", *_checks_section(a), *_chance_section(a)]
-        if others:
-            lines += ["### The same checks for other seeds", "", *_seeds_section(a, others)]
-            keys = [c["key"] for c in m["conditions"]]
-            for o in others:
-                om = o.run.manifest
-                if om.get("name") != m.get("name") or [c["key"] for c in om["conditions"]] != keys:
-                    lines += [
-                        f"Note: `{o.run.folder}` holds another experiment "
-                        f"({om.get('name')}, {len(om['conditions'])} conditions).",
-                        "",
-                    ]
-                elif not o.run.complete:
-                    lines += [f"Note: `{o.run.folder}` is incomplete.", ""]
-        lines += ["## Table 1: proportion of 4 marks moved to the goal", ""]
-        lines += _proportion_section(a, pub, 4)
-        lines += ["## Table 2: proportion of 12 marks moved to the goal", ""]
-        lines += _proportion_section(a, pub, 12)
+        if v is not None:
+            lines += ["## Verdict", "", *_verdict_section(v, pub)]
+        lines += ["## Findings at each seed", ""]
+        pooled = v.runs if v is not None else [a]
+        lines += _seeds_section(pooled[0], pooled[1:])
+        lines += [f"The checks in detail, seed {m['seed']}:", "", *_checks_section(a)]
+        for marks, n, table in ((4, 5, 1), (12, 6, 2)):
+            lines += [f"## Table {table}: proportion of {marks} marks moved to the goal", ""]
+            lines += _proportion_section(a, pub, marks)
+            lines += _figure(
+                figures, f"proportion_{marks}_marks", PROPORTION_CAPTION.format(marks=marks, n=n)
+            )
         lines += ["## Tables 3 and 4: steps to move all 4 marks to the goal", ""]
         lines += [
             "Trials where every mark arrived; 1 pusher with 1 shill against 1 pusher with 2.",
             "",
         ]
         lines += _steps_section(a, pub)
+        for stem, env, n in (
+            ("steps_no_obstacle", "no object", 7),
+            ("steps_small_obstacle", "small object", 8),
+        ):
+            lines += _figure(figures, stem, STEPS_CAPTION.format(env=env, n=n))
         lines += [
             "## Kruskal-Wallis per (environment, marks), conditions with shills",
             "",
@@ -336,10 +459,20 @@ def render(a: Analysis, pub: Published, others: list[Analysis], figures: list[Pa
         lines += ["## 4 marks against 12 (Mann-Whitney U, two-sided)", ""]
         lines += _marks_section(a, pub)
     lines += ["## Every condition", "", *_conditions_section(a)]
-    lines += ["## Figures", ""]
+    lines += _figure(
+        figures,
+        "conditions",
+        "mean proportion of marks in the goal in every condition of this run (± one sd).",
+    )
     for f in figures:
-        if f.suffix == ".png":
-            lines += [f"![{f.stem}]({f.name})", ""]
+        if f.suffix == ".png" and f.stem.startswith("sweep_"):
+            factor = f.stem.removeprefix("sweep_")
+            lines += _figure(
+                figures,
+                f.stem,
+                f"outcome against {factor}: left, the mean proportion in the goal (± sd); "
+                "right, the mean steps to all in the goal over the trials where all arrived.",
+            )
     return "\n".join(lines).rstrip() + "\n"
 
 
@@ -395,6 +528,7 @@ def write_report(folders: list[Path], out: Path) -> ReportOutcome:
     pub = published()
     main = analyse(read_run(folders[0]), pub)
     others = [analyse(read_run(f), pub) for f in folders[1:]]
+    v = None if main.unmatched else verdict([main, *others], pub)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     figures: list[Path] = []
@@ -407,5 +541,5 @@ def write_report(folders: list[Path], out: Path) -> ReportOutcome:
         figures += sweep_figures(main.run, out)
     figures += conditions_figure(main.run, out)
     path = out / "report.md"
-    write_atomic(path, render(main, pub, others, figures).encode("utf-8"))
-    return ReportOutcome(path, figures, main.checks)
+    write_atomic(path, render(main, pub, others, figures, v).encode("utf-8"))
+    return ReportOutcome(path, figures, main.checks, v)

@@ -7,8 +7,9 @@
 - `kruskal`: Kruskal-Wallis H over groups (scipy's `kruskal`, tie-corrected).
 - `holm`: Holm's step-down adjustment of a family of p-values (controls the family-wise error
   rate), the correction applied to the post hoc pairwise Mann-Whitney tests.
-- `chance_outside`: a resampling (numpy) of how often two runs of one model would differ by
-  more than a tolerance, cell by cell: what an exact model would score on the means target.
+- `means_test`: each published mean against this run's by a z test (standard error of the
+  difference from both sides' sds), the sum of squares against chi2 (scipy's `chi2`), and the
+  per-cell p-values Holm-adjusted: the replication's verdict.
 """
 
 from __future__ import annotations
@@ -110,44 +111,70 @@ def pairwise_mann_whitney(groups: dict[str, Sequence[float]]) -> list[Pairwise]:
 
 
 @dataclass(frozen=True)
-class Chance:
-    """How often chance alone puts the means of two runs of the same model apart.
+class CellTest:
+    """One published mean against this run's: the standard error of the difference and z.
 
-    `per_cell[i]` is the share of draws in which cell i's two means differ by more than the
-    tolerance; `expected` is the mean number of such cells per draw and `all_within` the share
-    of draws with none.
+    `se` is sqrt(sd_run^2 / n_run + sd_paper^2 / n_paper), floored at `floor`; `p` is the
+    two-sided normal p-value of z and `p_holm` its Holm adjustment over the family tested.
     """
 
-    draws: int
-    per_cell: list[float]
-    expected: float
-    all_within: float
+    mean_run: float
+    sd_run: float
+    n_run: int
+    mean_paper: float
+    sd_paper: float
+    n_paper: int
+    se: float
+    z: float
+    p: float
+    p_holm: float
 
 
-def chance_outside(
-    cells: Sequence[Sequence[float]],
-    sizes: Sequence[tuple[int, int]],
-    tolerance: float,
-    draws: int = 10_000,
-    seed: int = 0,
-) -> Chance:
-    """Resample each cell's values into two runs of the given sizes and compare their means.
+@dataclass(frozen=True)
+class MeansTest:
+    """The z tests of many published means at once, and their sum of squares against chi2."""
 
-    This is what an exact model would score against the paper: cell i's two runs are drawn
-    with replacement from `cells[i]` (sizes[i] trials each), as though both came from the
-    distribution those values were drawn from. The random stream is fixed by `seed`.
+    cells: list[CellTest]
+    x2: float  # sum of z^2
+    df: int  # the number of cells
+    critical: float  # chi2(df) quantile at 1 - alpha
+    p: float  # chi2(df) upper tail of x2
+    alpha: float
+
+    @property
+    def significant(self) -> list[int]:
+        """Indices of the cells whose Holm-adjusted p is below alpha."""
+        return [i for i, c in enumerate(self.cells) if c.p_holm < self.alpha]
+
+
+def means_test(
+    run: Sequence[tuple[float, float, int]],
+    paper: Sequence[tuple[float, float, int]],
+    floors: Sequence[float],
+    alpha: float = 0.05,
+) -> MeansTest:
+    """z_i = (mean_run - mean_paper) / se_i per cell; X2 = sum z_i^2 against chi2(cells).
+
+    `run` and `paper` hold (mean, sd, n) per cell; se_i = sqrt(sd_run^2/n_run +
+    sd_paper^2/n_paper), at least floors[i]. Under the hypothesis that both come from the same
+    model each z_i is about standard normal, so X2 follows chi2 with one degree per cell.
+    Per-cell p-values are two-sided (scipy.stats.norm) and Holm-adjusted as one family.
     """
-    rng = np.random.default_rng(seed)
-    beyond = np.zeros((draws, len(cells)), dtype=bool)
-    for i, (values, (na, nb)) in enumerate(zip(cells, sizes, strict=True)):
-        x = np.asarray(values, float)
-        a = x[rng.integers(0, x.size, (draws, na))].mean(axis=1)
-        b = x[rng.integers(0, x.size, (draws, nb))].mean(axis=1)
-        beyond[:, i] = np.abs(a - b) > tolerance + 1e-12
-    per_draw = beyond.sum(axis=1)
-    return Chance(
-        draws,
-        beyond.mean(axis=0).tolist(),
-        float(per_draw.mean()) if draws else math.nan,
-        float((per_draw == 0).mean()) if draws else math.nan,
+    cells = []
+    for (mr, sr, nr), (mp, sp, np_), floor in zip(run, paper, floors, strict=True):
+        sr = 0.0 if math.isnan(sr) else sr
+        se = max(math.sqrt(sr * sr / nr + sp * sp / np_), floor)
+        z = (mr - mp) / se
+        cells.append((mr, sr, nr, mp, sp, np_, se, z, float(2.0 * st.norm.sf(abs(z)))))
+    adjusted = holm([c[-1] for c in cells])
+    tests = [CellTest(*c, q) for c, q in zip(cells, adjusted, strict=True)]
+    x2 = float(sum(t.z * t.z for t in tests))
+    df = len(tests)
+    return MeansTest(
+        tests,
+        x2,
+        df,
+        float(st.chi2.ppf(1.0 - alpha, df)) if df else math.nan,
+        float(st.chi2.sf(x2, df)) if df else math.nan,
+        alpha,
     )
