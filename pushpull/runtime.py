@@ -10,7 +10,7 @@ import numpy as np
 from pushpull.behaviors.base import Behavior
 from pushpull.compile import Team
 from pushpull.neighbors import choose
-from pushpull.seeding import NOISE, TRIGGERS, trial_rng
+from pushpull.seeding import NOISE, ORDER, TRIGGERS, trial_rng
 from pushpull.spec import Motion
 from pushpull.target import Target
 from pushpull.world import Percepts
@@ -95,6 +95,8 @@ class Runtime:
         self.neighbors = auto if neighbors is None else neighbors
         self.motion = team.scenario.spec.motion
         self._rngs = [trial_rng(seed, t, NOISE) for t in self.trials]
+        self.asynchronous = self.motion.updates == "asynchronous"
+        self._order_rngs = [trial_rng(seed, t, ORDER) for t in self.trials]
         self._noise = np.empty(0)
         # Random triggers draw from a stream of their own, so that they change no other number.
         self._draw_rngs = [trial_rng(seed, t, TRIGGERS) for t in self.trials] if team.draws else []
@@ -238,7 +240,10 @@ class Runtime:
                 final_inside = inside
                 break
             # Stopped trials keep their last state, as they would if they had run alone.
-            new_state = self._transitions(p, state)
+            if self.asynchronous:
+                new_state = self._one_at_a_time(p, state, urging, time_in, active)
+            else:
+                new_state = self._transitions(p, state)
             fired = self._fired
             if not everyone:
                 new_state = np.where(active[:, None], new_state, state)
@@ -254,7 +259,8 @@ class Runtime:
             if record:
                 trace_state.append(state.astype(np.int16))
                 trace_fired.append(fired.copy())
-            summed = self._vectors(p, state)
+            # Under asynchronous updates the robots have moved already, each at its turn.
+            summed = self._turn_sums if self.asynchronous else self._vectors(p, state)
             if chosen is not None:
                 keep = active[:, None, None]
                 trace_terms.append(
@@ -265,8 +271,9 @@ class Runtime:
             if watch is not None:
                 last = (trace_terms[-1], trace_total[-1]) if chosen is not None else (None,) * 2
                 watch(t, pos, state, fired, *last)
-            velocity = to_velocity(summed, self.motion)
-            self.target.act(velocity, active)
+            if not self.asynchronous:
+                velocity = to_velocity(summed, self.motion)
+                self.target.act(velocity, active)
             if hist is None:
                 flat = (slot_base + state)[active].ravel()
                 hist = np.bincount(flat, minlength=b * n_states).reshape(b, n_states)
@@ -293,6 +300,63 @@ class Runtime:
             trace_total=None if chosen is None else np.stack(trace_total),
             trace_fired=np.stack(trace_fired) if record else None,
         )
+
+    def _one_at_a_time(
+        self,
+        p: Percepts,
+        state: np.ndarray,
+        urging: np.ndarray,
+        time_in: np.ndarray,
+        active: np.ndarray,
+    ) -> np.ndarray:
+        """Asynchronous updates: the robots of each trial take turns, in a random order drawn
+        anew each step; each senses the moves made before its turn, steps its FSA and moves.
+
+        Returns the states after every robot's turn (the robots have moved); the vectors each
+        robot summed at its turn are left in `_turn_sums` (and its terms in `_tap`, when
+        recording).
+        """
+        b, n = state.shape
+        sums = np.zeros((b, n, 2))
+        taps = None if self._tap is None else np.zeros_like(self._tap)
+        fired = None if self._fired is None else np.full((b, n), -1, dtype=np.int16)
+        order = np.stack([np.argsort(g.random(n), kind="stable") for g in self._order_rngs])
+        rows = np.arange(b)
+        for k in range(n):
+            if k:
+                p = Percepts.sense(
+                    self.target.sense(),
+                    self.team.world,
+                    state=state,
+                    urging=urging,
+                    time_in_state=time_in,
+                    noise=p.noise,  # the step's own numbers, drawn once
+                    step=p.step,
+                    method=self.neighbors,
+                    uniform=p.uniform,
+                )
+            turn = np.zeros((b, n), dtype=bool)
+            turn[rows, order[:, k]] = True
+            turn &= active[:, None]
+            new = np.where(turn, self._transitions(p, state), state)
+            if fired is not None:
+                fired = np.where(turn, self._fired, fired)
+            if _any(new != state):
+                state = new
+                urging = self.team.urges[state]
+                self._which = {}
+            summed = self._vectors(p, state)
+            sums = np.where(turn[..., None], summed, sums)
+            if taps is not None:
+                taps = np.where(turn[..., None, None], self._tap, taps)
+            velocity = to_velocity(summed, self.motion)
+            self.target.act(np.where(turn[..., None], velocity, 0.0), active)
+        self._turn_sums = sums
+        if taps is not None:
+            self._tap[...] = taps
+        if fired is not None:
+            self._fired[...] = fired
+        return state
 
     def _transitions(self, p: Percepts, state: np.ndarray) -> np.ndarray:
         """Each agent takes the first transition (in file order) whose trigger holds."""

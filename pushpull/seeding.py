@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
-#: The streams of a trial: where robots start, the behaviours' noise, and the numbers drawn
-#: for random triggers (`chance`), each independent of the others.
-PLACEMENT, NOISE, TRIGGERS = 0, 1, 2
+#: The streams of a trial: where robots start, the behaviours' noise, the numbers drawn for
+#: random triggers (`chance`), and who moves first under asynchronous updates, each
+#: independent of the others.
+PLACEMENT, NOISE, TRIGGERS, ORDER = 0, 1, 2, 3
 
 
 def trial_rng(seed: int, trial: int, stream: int) -> np.random.Generator:
-    """The generator of one stream (placement, noise or triggers) of one trial."""
+    """The generator of one stream (placement, noise, triggers or update order) of one trial."""
     return np.random.Generator(
         np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(trial, stream)))
     )

@@ -207,6 +207,12 @@ class Motion(BaseModel):
         description="seconds one step stands for: the time axis of MCAP recordings and the "
         "live view (the model itself counts steps)",
     )
+    updates: Literal["synchronous", "asynchronous"] = Field(
+        default="synchronous",
+        description="synchronous: every robot senses, then all step and move at once; "
+        "asynchronous: one at a time in a random order each step, each sensing the moves "
+        "before it (as MissionLab's robots, each its own process)",
+    )
 
 
 class Measure(BaseModel):

@@ -38,6 +38,7 @@ from pushpull.behaviors import (
     Pursue,
     Repel,
     StayNear,
+    SwirlObstacle,
     Wander,
 )
 from pushpull.registry import contract_problems
@@ -67,10 +68,11 @@ BUILTIN_EXAMPLES: dict[type, list[dict[str, Any]]] = {
     ],
     Repel: [{"sphere": 2.0}, {"sphere": 10.0, "roles": ["pusher"]}],
     AvoidObstacle: [{"sphere": 6.0, "margin": 0.5}, {"sphere": 12.0, "measured_from": "center"}],
+    SwirlObstacle: [{"sphere": 6.0, "margin": 0.5}],
     StayNear: [{"anchors": ["start", "goal"], "radius": 10.0}],
     FollowShill: [{"sphere": 10.0, "role": "shill"}],
     GoToGoal: [{"goal": "goal"}],
-    Wander: [{"persistence": 1.0}, {"persistence": 5.0}],
+    Wander: [{"persistence": 1.0}, {"persistence": 5.0}, {"persistence": 10, "hold": "fixed"}],
     Urged: [{"threshold_from": "threshold"}, {"threshold": 1, "range": 10.0}],
     RoleState: [{"role": "pusher", "states": ["PushToGoal"]}],
     RoleAbsent: [{"role": "pusher"}],

@@ -1,11 +1,20 @@
-"""The paper's seven behaviours (Appendix I) and the base class for new ones."""
+"""The paper's seven behaviours (Appendix I), MissionLab's swirl, and the base class."""
 
 from pushpull.behaviors.base import Behavior, BindError, NoParams, unit
 from pushpull.behaviors.noise import Wander
-from pushpull.behaviors.places import AvoidObstacle, GoToGoal, StayNear
+from pushpull.behaviors.places import AvoidObstacle, GoToGoal, StayNear, SwirlObstacle
 from pushpull.behaviors.social import FollowShill, Pursue, Repel
 
-BUILTIN_BEHAVIORS = [Pursue, Repel, AvoidObstacle, StayNear, FollowShill, GoToGoal, Wander]
+BUILTIN_BEHAVIORS = [
+    Pursue,
+    Repel,
+    AvoidObstacle,
+    SwirlObstacle,
+    StayNear,
+    FollowShill,
+    GoToGoal,
+    Wander,
+]
 
 __all__ = [
     "BUILTIN_BEHAVIORS",
@@ -18,6 +27,7 @@ __all__ = [
     "Pursue",
     "Repel",
     "StayNear",
+    "SwirlObstacle",
     "Wander",
     "unit",
 ]

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from pushpull.behaviors.base import Behavior
 from pushpull.world import Percepts
@@ -13,37 +15,73 @@ class WanderParams(BaseModel):
     model_config = ConfigDict(extra="forbid", defer_build=True)
     persistence: float = Field(
         default=1.0,
-        ge=1.0,
-        description="mean number of steps a random direction is held (1: a new one every step)",
+        ge=0.0,
+        description="geometric: mean number of steps a direction is held (1: a new one every "
+        "step); fixed: MissionLab's persistence, a direction held for persistence + 1 steps",
     )
+    hold: Literal["geometric", "fixed"] = Field(
+        default="geometric",
+        description="geometric: each step a new direction with probability 1 / persistence; "
+        "fixed: MissionLab's NOISE, a new direction at the first step and every persistence + 1 "
+        "steps after",
+    )
+
+    @model_validator(mode="after")
+    def _persistence_fits_hold(self) -> WanderParams:
+        if self.hold == "geometric" and self.persistence < 1.0:
+            raise ValueError(
+                f"persistence {self.persistence:g} is a mean hold under hold: geometric, so it "
+                "is at least 1 (a new direction every step)"
+            )
+        if self.hold == "fixed" and self.persistence != int(self.persistence):
+            raise ValueError(
+                f"persistence {self.persistence:g} counts steps under hold: fixed: give a whole "
+                "number (0: a new direction every step)"
+            )
+        return self
 
 
 class Wander(Behavior):
-    """A unit vector in a random direction, redrawn on average every `persistence` steps.
+    """A unit vector in a random direction, held for some steps.
 
-    Each step an agent keeps its direction with probability 1 - 1/persistence, so directions are
-    held for a geometric number of steps and agents do not change direction in lockstep.
+    `hold: geometric`: each step an agent keeps its direction with probability
+    1 - 1/persistence, so directions are held for a geometric number of steps (mean
+    `persistence`) and agents do not change direction in lockstep.
+    `hold: fixed`: MissionLab's NOISE schema: a counter that draws a new direction when it has
+    reached `persistence`, so each direction is held for exactly persistence + 1 steps, counted
+    from the run's first step.
     """
 
     name = "Wander"
     Params = WanderParams
-    formula = "1 in a uniformly random direction, held for a mean of `persistence` steps"
+    formula = (
+        "1 in a uniformly random direction, held for a mean of `persistence` steps (geometric) "
+        "or exactly `persistence` + 1 steps (fixed)"
+    )
 
     def __init__(self, params, world, agents):
         super().__init__(params, world, agents)
         # Only a held direction is state; a fresh direction every step needs none.
-        self.stateful = params.persistence > 1.0
+        self.every_step = (params.hold == "geometric" and params.persistence == 1.0) or (
+            params.hold == "fixed" and params.persistence == 0
+        )
+        self.stateful = not self.every_step
 
     def reset(self, batch: int) -> None:
         self.direction = None
 
     def __call__(self, p: Percepts) -> np.ndarray:
         u = p.noise[:, self.agents]
+        # Under a fixed hold directions are drawn only at steps 0, h, 2h, ... (h = persistence
+        # + 1); a step asked again (robots moving one at a time) gets the same answer.
+        held = self.params.hold == "fixed" and self.direction is not None
+        if held and p.step % (int(self.params.persistence) + 1):
+            return self.direction
         angle = 2.0 * np.pi * u[..., 0]
         fresh = np.empty(u.shape)
         np.cos(angle, out=fresh[..., 0])
         np.sin(angle, out=fresh[..., 1])
-        if self.direction is None or self.params.persistence == 1.0:
+        if self.direction is None or self.every_step or self.params.hold == "fixed":
             self.direction = fresh
         else:
             redraw = u[..., 1] < 1.0 / self.params.persistence

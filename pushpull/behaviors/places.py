@@ -1,4 +1,4 @@
-"""Behaviours that respond to places: StayNear, GoToGoal, AvoidObstacle."""
+"""Behaviours that respond to places: StayNear, GoToGoal, AvoidObstacle, SwirlObstacle."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from pushpull.behaviors.base import Behavior, unit
+from pushpull.behaviors.base import EPS, Behavior, unit
 from pushpull.world import Percepts
 
 
@@ -95,7 +95,72 @@ class AvoidObstacle(Behavior):
             r = radius + prm.margin
             top = r + prm.sphere if prm.measured_from == "surface" else prm.sphere
             direction, d = unit(pos - c)
-            ramp = (top - d) / (top - r) if top > r else np.zeros_like(d)
-            mag = np.where(d <= r, prm.inside, np.where(d <= top, ramp, 0.0))
-            out += direction * mag[..., None]
+            out += direction * _magnitude(d, r, top, prm.inside)[..., None]
+        return out
+
+
+def _magnitude(d: np.ndarray, r: float, top: float, inside: float) -> np.ndarray:
+    """MissionLab's obstacle magnitude: `inside` within r, 1 to 0 from r to top, then 0."""
+    ramp = (top - d) / (top - r) if top > r else np.zeros_like(d)
+    return np.where(d <= r, inside, np.where(d <= top, ramp, 0.0))
+
+
+class SwirlObstacleParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    sphere: float = Field(gt=0, description="the zone beyond radius + margin where it acts (m)")
+    margin: float = Field(default=0.0, ge=0, description="safety margin added to the radius (m)")
+    inside: float = Field(
+        default=1e6, gt=0, description="magnitude standing in for 'infinite' within r"
+    )
+
+
+class SwirlObstacle(Behavior):
+    """MissionLab's SWIRL_STATIC_OBSTACLES: around obstacles rather than away from them.
+
+    The magnitude is AvoidObstacle's (measured from the surface). Within r the vector points
+    away from the centre; in the zone it is the repulsion turned 90 degrees, toward the side
+    the robot is heading: counter-clockwise when the repulsion points to the right of the
+    robot's heading, clockwise otherwise (MissionLab works in the robot's own frame). The
+    heading is the direction of the robot's last move (+x before its first).
+    """
+
+    name = "SwirlObstacle"
+    Params = SwirlObstacleParams
+    formula = (
+        "AvoidObstacle's magnitude (from the surface); within r away from the centre, in the "
+        "zone along the obstacle, on the side of the robot's heading"
+    )
+    stateful = True  # the heading is the last move, remembered
+
+    def contributes(self) -> bool:
+        return len(self.world.obstacle_radii) > 0
+
+    def reset(self, batch: int) -> None:
+        self.last = None
+        self.heading = None
+
+    def __call__(self, p: Percepts) -> np.ndarray:
+        pos = p.pos[:, self.agents]
+        if self.heading is None:
+            self.heading = np.zeros(pos.shape)
+            self.heading[..., 0] = 1.0
+        else:
+            step, length = unit(pos - self.last)
+            self.heading = np.where((length > EPS)[..., None], step, self.heading)
+        self.last = pos.copy()
+        hx, hy = self.heading[..., 0], self.heading[..., 1]
+        out = np.zeros(pos.shape)
+        prm = self.params
+        for c, radius in zip(self.world.obstacle_centers, self.world.obstacle_radii, strict=True):
+            r = radius + prm.margin
+            away, d = unit(pos - c)
+            ax, ay = away[..., 0], away[..., 1]
+            # The repulsion's side of the heading: its angle in the robot's frame is below 0
+            # exactly when the cross product heading x repulsion is negative.
+            ccw = hx * ay - hy * ax < 0
+            tx = np.where(ccw, -ay, ay)
+            ty = np.where(ccw, ax, -ax)
+            within = d <= r
+            vec = np.stack([np.where(within, ax, tx), np.where(within, ay, ty)], axis=-1)
+            out += vec * _magnitude(d, r, r + prm.sphere, prm.inside)[..., None]
         return out
