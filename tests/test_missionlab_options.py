@@ -142,3 +142,18 @@ def test_asynchronous_robots_move_one_at_a_time(root):
         assert all(len(m) <= 1 for m in turns)
         movers = [int(m[0]) for m in turns if len(m)]
         assert len(movers) == len(set(movers)) >= n - 1  # the pusher holds still at first
+
+
+def test_asynchronous_vectors_are_recorded_as_each_robot_summed_them(root):
+    from pushpull.compile import compile_team
+    from pushpull.runtime import Runtime
+    from pushpull.sim import Simulator
+
+    sc = _scenario(root, "asynchronous")
+    team = compile_team(sc)
+    sim = Simulator(sc.spec, team.world, 5, [0])
+    result = Runtime(team, sim, seed=5, trials=[0]).run(20, record=True, vectors=[0, 1])
+    terms, total = result.trace_terms, result.trace_total
+    assert total.shape[:3] == (21, 1, 2) and np.abs(total[:-1]).sum() > 0
+    # The terms add up to the sum each robot moved by.
+    assert np.allclose(terms.sum(axis=3), total, atol=1e-5)
