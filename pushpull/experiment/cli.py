@@ -1,4 +1,4 @@
-"""`pushpull experiment validate | run | report`."""
+"""`pushpull experiment validate | run | report | calibrate`."""
 
 from __future__ import annotations
 
@@ -139,6 +139,64 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _fixed(text: str) -> tuple[str, str]:
+    """NAME=VALUE, for --fix."""
+    name, sep, value = text.partition("=")
+    if not sep or not name or not value:
+        raise argparse.ArgumentTypeError(f"'{text}' is not NAME=VALUE")
+    return name, value
+
+
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    from pushpull.experiment.calibrate import CalibrationError, calibrate
+    from pushpull.experiment.cluster import ENV, ClusterError
+    from pushpull.experiment.runner import ConditionFailed
+    from pushpull.experiment.store import StoreError
+
+    scheduler = args.scheduler or os.environ.get(ENV) or None
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        outcome = calibrate(
+            args.experiment,
+            Path(args.out),
+            optimizer=args.optimizer,
+            evaluations=args.evaluations,
+            trials=args.trials,
+            fixed=dict(args.fix or []),
+            workers=args.workers,
+            scheduler=scheduler,
+            stream=None if args.quiet else sys.stderr,
+        )
+    except (CalibrationError, StoreError, ClusterError) as exc:
+        print(f"pushpull: error: {exc}", file=sys.stderr)
+        return 2
+    except ConditionFailed as exc:
+        print(f"pushpull: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(
+            f"pushpull: interrupted: the evaluations made are in {Path(args.out) / 'history.csv'}; "
+            "run the same command again to go on",
+            file=sys.stderr,
+        )
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    print(f"{len(outcome.evaluations)} evaluations ({outcome.ran} now) in {outcome.folder}")
+    if outcome.best is not None:
+        print(f"best on the training seeds: X2 = {outcome.best.x2:.1f}, {outcome.best.params}")
+        print(f"wrote {outcome.best_file}")
+    v = outcome.test
+    if v is not None and v.test is not None:
+        word = {True: "matches", False: "does not match", None: "not judged"}[v.matches]
+        print(
+            f"held-out seeds {', '.join(map(str, v.seeds))}: {word} (X2 = {v.test.x2:.1f}, "
+            f"limit {v.test.critical:.2f}; {len(v.holm_cells)} Holm-significant cells); "
+            f"report in {outcome.report}"
+        )
+    return 0
+
+
 def add_commands(sub: argparse._SubParsersAction) -> None:
     """Add `experiment validate`, `experiment run` and `experiment report`."""
     exp = sub.add_parser("experiment", help="run factor-grid experiments and report on them")
@@ -195,3 +253,42 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     rep.add_argument("-o", "--output", required=True, help="folder for report.md and figures")
     rep.set_defaults(func=cmd_report)
+
+    cal = esub.add_parser(
+        "calibrate",
+        help="fit the experiment's open parameters to the published means (X2), then judge the "
+        "best on held-out seeds; run again to resume",
+    )
+    cal.add_argument("experiment", help="an experiment file with a calibration section")
+    cal.add_argument("--out", required=True, help="folder for the search and its results")
+    cal.add_argument(
+        "--optimizer",
+        choices=("optuna", "differential-evolution"),
+        help="default: optuna where installed (pip install 'pushpull[calibrate]'), else scipy's "
+        "differential evolution",
+    )
+    cal.add_argument(
+        "--evaluations", type=whole_number(1), help="settings to try (default: the file's)"
+    )
+    cal.add_argument(
+        "--trials",
+        type=whole_number(1),
+        help="trials per condition and training seed in the search (default: the file's)",
+    )
+    cal.add_argument(
+        "--fix",
+        type=_fixed,
+        action="append",
+        metavar="NAME=VALUE",
+        help="hold an open parameter at a value in this search (repeatable)",
+    )
+    cal.add_argument(
+        "--workers", type=whole_number(1), help="processes per evaluation (default: all cores)"
+    )
+    cal.add_argument(
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
+        help="run the trials on this Dask scheduler's cluster (default: $PUSHPULL_SCHEDULER)",
+    )
+    cal.add_argument("-q", "--quiet", action="store_true", help="no line per evaluation")
+    cal.set_defaults(func=cmd_calibrate)

@@ -70,6 +70,42 @@ class FactorSpec(BaseModel):
     levels: list[LevelSpec] = Field(min_length=1)
 
 
+class OpenParameter(BaseModel):
+    """A quantity the paper leaves open, and the range of values it allows."""
+
+    model_config = _STRICT
+    name: str = Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$", description="how results name it")
+    set: str | list[str] = Field(description="the setting(s) it gives its value, as in `set`")
+    range: list[float] | None = Field(
+        default=None, min_length=2, max_length=2, description="[low, high] for a number"
+    )
+    integer: bool = Field(default=False, description="whole numbers only (with `range`)")
+    log: bool = Field(default=False, description="searched on a log scale (with `range`)")
+    choices: list[str | int | float | bool] | None = Field(
+        default=None, min_length=2, description="the values it may take, instead of a range"
+    )
+    why: str = Field(min_length=1, description="what the paper says, and why this range")
+
+    @property
+    def paths(self) -> list[str]:
+        return [self.set] if isinstance(self.set, str) else list(self.set)
+
+
+class CalibrationSpec(BaseModel):
+    """What `experiment calibrate` fits, on which seeds, and with how many trials."""
+
+    model_config = _STRICT
+    parameters: list[OpenParameter] = Field(min_length=1)
+    train_seeds: list[int] = Field(min_length=1, description="the seeds the search fits")
+    test_seeds: list[int] = Field(
+        min_length=1, description="held-out seeds: the verdict on the best settings, never fitted"
+    )
+    trials: int | None = Field(
+        default=None, ge=1, description="trials per condition and training seed in the search"
+    )
+    evaluations: int = Field(default=60, ge=1, description="settings tried in the search")
+
+
 class ExperimentSpec(BaseModel):
     """A grid of conditions over a base scenario, and how many trials each gets."""
 
@@ -84,6 +120,9 @@ class ExperimentSpec(BaseModel):
         default=None, ge=1, description="step limit per trial (default: the scenario's)"
     )
     seed: int = Field(default=0, ge=0, description="the experiment's seed")
+    calibration: CalibrationSpec | None = Field(
+        default=None, description="open parameters and how to fit them (experiment calibrate)"
+    )
 
 
 @dataclass
@@ -244,9 +283,64 @@ def load_experiment(path: str | Path) -> Experiment:
             row.append(Level(f.name, labels[li], ss))
         owner.extend((s, f.name) for s in mine)
         levels.append(row)
+    if spec.calibration is not None:
+        problems += _calibration_problems(spec.calibration, doc, owner)
     if problems:
         raise SpecError(problems)
     return Experiment(spec, path, doc, scenario_file, expand(common, levels))
+
+
+def _calibration_problems(
+    cal: CalibrationSpec, doc: Located, owner: list[tuple[Setting, str]]
+) -> list[Problem]:
+    """An open parameter sets something, with a range or choices, and no factor sets it."""
+    out: list[Problem] = []
+    at = ("calibration", "parameters")
+    out += _unique(
+        [p.name for p in cal.parameters],
+        "open parameter",
+        doc,
+        [(*at, i, "name") for i in range(len(cal.parameters))],
+    )
+    for i, prm in enumerate(cal.parameters):
+        if (prm.range is None) == (prm.choices is None):
+            out.append(
+                doc.problem((*at, i), f"open parameter '{prm.name}': give either range or choices")
+            )
+        elif prm.range is not None:
+            low, high = prm.range
+            if not low < high:
+                out.append(doc.problem((*at, i, "range"), "range is [low, high] with low < high"))
+            elif prm.log and low <= 0:
+                out.append(doc.problem((*at, i, "range"), "a log scale needs low > 0"))
+            elif prm.integer and (low != int(low) or high != int(high)):
+                out.append(doc.problem((*at, i, "range"), "an integer range has whole ends"))
+        elif prm.integer or prm.log:
+            out.append(doc.problem((*at, i), "integer and log go with range, not choices"))
+        place = (*at, i, "set") if isinstance(prm.set, str) else None
+        for j, text in enumerate(prm.paths):
+            where = place or (*at, i, "set", j)
+            s = parse_setting(text, None, Origin(doc, where), out)
+            if s is None:
+                continue
+            for other, name in owner:
+                if _overlap(s, other):
+                    out.append(
+                        s.problem(
+                            f"factor '{name}' sets this (the design of the experiment); an "
+                            "open parameter may not"
+                        )
+                    )
+                    break
+    overlap = sorted(set(cal.train_seeds) & set(cal.test_seeds))
+    if overlap:
+        out.append(
+            doc.problem(
+                ("calibration", "test_seeds"),
+                f"seed {overlap[0]} is also a training seed; held-out seeds are never fitted",
+            )
+        )
+    return out
 
 
 def check_experiment(
