@@ -32,47 +32,57 @@ factors:
       - {label: 1P, set: {team.pusher.count: 1, team.shill.count: 0}}
 # What the paper leaves open, for `pushpull experiment calibrate` (docs/replication.md): each
 # open parameter with the range the paper allows. A value the paper prints is not open; the
-# values its scan leaves ambiguous ([?] in MODEL.md) are, around the likely reading.
+# values its scan leaves ambiguous ([?] in MODEL.md) are, around the likely reading. `start` is
+# the value shipped, where the search begins.
 calibration:
   train_seeds: [101]
   test_seeds: [7, 11]
-  trials: 10
-  evaluations: 80
+  trials: 8
+  evaluations: 60
   parameters:
     - name: speed
       set: motion.speed
+      start: 0.23
       range: [0.2, 0.26]
       why: not printed; Tables 3-4 (about 1050 steps for a 190 m run) pin it near 0.23 m
     - name: max_speed
       set: motion.max_speed
+      start: 0.276
       range: [0.23, 0.4]
       why: MissionLab saturates the summed vector at a maximum speed the paper does not give
     - name: mark_hold
       set: assemblages.FollowShill.behaviors.Wander.params.hold
+      start: geometric
       choices: [geometric, fixed]
       why: how the noise holds its direction is not printed; MissionLab's NOISE holds it for a fixed persistence + 1 steps
     - name: mark_persistence
       set: assemblages.FollowShill.behaviors.Wander.params.persistence
+      start: 3
       range: [1, 12]
       integer: true
       why: the noise persistence is not printed (CfgEdit proposes 10)
     - name: mark_obstacle_gain
       set: assemblages.FollowShill.behaviors.AvoidObstacle.gain
+      start: 1.0
       range: [0.5, 1.5]
       why: Appendix II's gain of the marks' obstacle avoidance in FollowShill is ambiguous in the scan (1 [?])
     - name: mark_pusher_gain
       set: assemblages.FollowShill.behaviors.Repel(pusher).gain
+      start: 1.0
       range: [0.5, 1.5]
       why: Appendix II's gain of the marks' repulsion from the pusher is ambiguous in the scan (1 [?])
     - name: shill_sphere
       set: assemblages.GoToGoal.behaviors.AvoidObstacle.params.sphere
+      start: 3.0
       range: [1.5, 6.0]
       why: the shill's obstacle sphere in GoToGoal is ambiguous in the scan (3 m [?])
     - name: updates
       set: motion.updates
+      start: synchronous
       choices: [synchronous, asynchronous]
       why: not said; MissionLab runs each robot as its own process (asynchronous)
     - name: mark_avoidance
       set: assemblages.FollowShill.behaviors.AvoidObstacle.behavior
+      start: AvoidObstacle
       choices: [AvoidObstacle, SwirlObstacle]
       why: Appendix I prints the radial schema, MissionLab also has SWIRL_STATIC_OBSTACLES; last, as it renames the behaviour the gain above names

@@ -320,6 +320,9 @@ def _search_optuna(
     study = optuna.create_study(direction="minimize", sampler=sampler)
     for values, x2 in known:
         study.add_trial(optuna.trial.create_trial(params=values, distributions=dists, value=x2))
+    start = {p.name: _value(p, p.start) for p in params if p.start is not None}
+    if start and not known:
+        study.enqueue_trial(start)  # the values shipped, first
     while not done():
         trial = study.ask(dists)
         value = evaluate(dict(trial.params))
@@ -373,6 +376,14 @@ def _search_de(
         seen[key] = evaluate(cand)
         return seen[key]
 
+    x0 = None
+    if all(p.start is not None for p in params):
+        x0 = [
+            p.choices.index(p.start)
+            if p.choices is not None
+            else (math.log(p.start) if p.log else p.start)
+            for p in params
+        ]
     with contextlib.suppress(_Budget):
         differential_evolution(
             f,
@@ -382,6 +393,7 @@ def _search_de(
             maxiter=10_000,  # done() ends the search first
             seed=seed,
             polish=False,
+            x0=x0,  # the values shipped, in the first population
         )
 
 

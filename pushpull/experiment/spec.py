@@ -85,6 +85,9 @@ class OpenParameter(BaseModel):
         default=None, min_length=2, description="the values it may take, instead of a range"
     )
     why: str = Field(min_length=1, description="what the paper says, and why this range")
+    start: str | int | float | bool | None = Field(
+        default=None, description="where the search starts (the value shipped), if given"
+    )
 
     @property
     def paths(self) -> list[str]:
@@ -290,6 +293,16 @@ def load_experiment(path: str | Path) -> Experiment:
     return Experiment(spec, path, doc, scenario_file, expand(common, levels))
 
 
+def _admits(prm: OpenParameter, value: object) -> bool:
+    """Whether `value` is one the open parameter may take."""
+    if prm.choices is not None:
+        return value in prm.choices
+    if prm.range is None or isinstance(value, (bool, str)):
+        return False
+    low, high = prm.range
+    return low <= value <= high and (not prm.integer or value == int(value))
+
+
 def _calibration_problems(
     cal: CalibrationSpec, doc: Located, owner: list[tuple[Setting, str]]
 ) -> list[Problem]:
@@ -317,6 +330,8 @@ def _calibration_problems(
                 out.append(doc.problem((*at, i, "range"), "an integer range has whole ends"))
         elif prm.integer or prm.log:
             out.append(doc.problem((*at, i), "integer and log go with range, not choices"))
+        if prm.start is not None and not _admits(prm, prm.start):
+            out.append(doc.problem((*at, i, "start"), "start lies outside the range or choices"))
         place = (*at, i, "set") if isinstance(prm.set, str) else None
         for j, text in enumerate(prm.paths):
             where = place or (*at, i, "set", j)
