@@ -199,3 +199,21 @@ def test_calibrate_on_a_dask_cluster(tmp_path):
     )
     # The same candidates score the same wherever their trials ran.
     assert [e.x2 for e in result.evaluations] == [e.x2 for e in local.evaluations]
+
+
+def test_levels_narrow_the_search_not_the_verdict(tmp_path):
+    f = _project(tmp_path)
+    out = tmp_path / "cal"
+    result = calibrate(
+        f,
+        out,
+        optimizer="differential-evolution",
+        evaluations=1,
+        levels={"team": ["1S"]},
+        stream=None,
+    )
+    rows = (out / "evaluations/0000/seed-1/trials.csv").read_text().splitlines()
+    assert len(rows) == 1 + 2 and all(",1S," in r for r in rows[1:])
+    assert len(result.test.cells) == 2  # both teams on the held-out seed
+    with pytest.raises(CalibrationError, match="has the levels 1P1S, 1S"):
+        calibrate(f, tmp_path / "x", levels={"team": ["2S"]}, stream=None)

@@ -97,13 +97,27 @@ def default_optimizer() -> str:
 
 
 # --- candidates as experiment files -----------------------------------------------------------
-def candidate_yaml(exp: Experiment, params: Params, folder: Path, trials: int | None) -> str:
+Levels = dict[str, list[str]]  # factor -> the labels of the levels kept
+
+
+def candidate_yaml(
+    exp: Experiment,
+    params: Params,
+    folder: Path,
+    trials: int | None,
+    levels: Levels | None = None,
+) -> str:
     """The experiment file with the candidate's values in its `set` and no calibration.
 
-    Open parameters missing from `params` keep the experiment's own values.
+    Open parameters missing from `params` keep the experiment's own values; `levels` keeps only
+    some levels of some factors (a condition's trials do not depend on the others).
     """
     data = copy.deepcopy(exp.doc.data)
     data.pop("calibration", None)
+    for f in data.get("factors") or []:
+        keep = (levels or {}).get(f["name"])
+        if keep is not None:
+            f["levels"] = [lv for lv in f["levels"] if str(lv["label"]) in keep]
     scenario = (exp.file.parent / exp.spec.scenario).resolve()
     data["scenario"] = Path(os.path.relpath(scenario, folder.resolve())).as_posix()
     settings = dict(data.get("set") or {})
@@ -167,9 +181,17 @@ def check_candidates(exp: Experiment) -> None:
 
 
 # --- the folder ---------------------------------------------------------------------------------
-def _manifest(exp: Experiment, optimizer: str, trials: int, evaluations: int, fixed: Params):
+def _manifest(
+    exp: Experiment,
+    optimizer: str,
+    trials: int,
+    evaluations: int,
+    fixed: Params,
+    levels: Levels | None,
+):
     cal = exp.spec.calibration
     return {
+        "levels": levels,
         "experiment": str(exp.file.resolve()),
         "calibration": cal.model_dump(mode="json"),
         "optimizer": optimizer,
@@ -179,7 +201,7 @@ def _manifest(exp: Experiment, optimizer: str, trials: int, evaluations: int, fi
     }
 
 
-_IDENTITY = ("experiment", "calibration", "optimizer", "trials", "fixed")
+_IDENTITY = ("experiment", "calibration", "optimizer", "trials", "fixed", "levels")
 
 
 def _open_folder(out: Path, manifest: dict[str, Any]) -> None:
@@ -251,12 +273,17 @@ class Runner:
     scheduler: str | None
 
     def results(
-        self, params: Params, folder: Path, seeds: list[int], trials: int | None
+        self,
+        params: Params,
+        folder: Path,
+        seeds: list[int],
+        trials: int | None,
+        levels: Levels | None = None,
     ) -> list[Path]:
         """Write the candidate's experiment file in `folder` and run it on each seed."""
         folder.mkdir(parents=True, exist_ok=True)
         f = folder / "experiment.yaml"
-        text = candidate_yaml(self.exp, params, folder, trials)
+        text = candidate_yaml(self.exp, params, folder, trials, levels)
         if not f.is_file() or f.read_text(encoding="utf-8") != text:
             write_atomic(f, text.encode("utf-8"))
         cand = load_experiment(f)
@@ -409,6 +436,7 @@ def calibrate(
     evaluations: int | None = None,
     trials: int | None = None,
     fixed: Params | None = None,
+    levels: Levels | None = None,
     workers: int | None = None,
     scheduler: str | None = None,
     stream: TextIO | None = sys.stderr,
@@ -416,7 +444,8 @@ def calibrate(
 ) -> Outcome:
     """Fit the open parameters on the training seeds, then judge the best on the held-out ones.
 
-    `fixed` holds some open parameters at a value for this search (a subspace). Raises
+    `fixed` holds some open parameters at a value for this search (a subspace); `levels` runs
+    the search on some levels of some factors only (the held-out verdict runs all). Raises
     SpecError for a bad experiment file, CalibrationError when it cannot go on.
     """
     exp = load_experiment(experiment_file)
@@ -445,11 +474,12 @@ def calibrate(
     for k, v in fixed.items():
         fixed[k] = _fixed_value(by_name[k], v)
     free = [p for p in cal.parameters if p.name not in fixed]
+    levels = _check_levels(exp, levels)
     check_candidates(exp)
     budget = evaluations or cal.evaluations
     search_trials = trials or cal.trials or exp.spec.trials
     out = Path(out)
-    _open_folder(out, _manifest(exp, optimizer, search_trials, budget, fixed))
+    _open_folder(out, _manifest(exp, optimizer, search_trials, budget, fixed, levels))
     runner = Runner(exp, workers, scheduler)
     history = read_history(out, names)
     result = Outcome(out, history, None, None)
@@ -461,7 +491,7 @@ def calibrate(
         folder = out / "evaluations" / f"{index:04d}"
         folder.mkdir(parents=True, exist_ok=True)
         write_atomic(folder / "params.json", json.dumps(params).encode("utf-8"))
-        folders = runner.results(params, folder, cal.train_seeds, search_trials)
+        folders = runner.results(params, folder, cal.train_seeds, search_trials, levels)
         v = score(folders)
         x2 = v.test.x2 if v.test is not None else WORST
         e = Evaluation(
@@ -520,6 +550,25 @@ def calibrate(
     result.test = report.verdict
     result.report = report.report
     return result
+
+
+def _check_levels(exp: Experiment, levels: Levels | None) -> Levels | None:
+    """`levels` with every factor and label known (CalibrationError if one is not)."""
+    if not levels:
+        return None
+    known = {f.name: [str(lv.label) for lv in f.levels] for f in exp.spec.factors}
+    for name, labels in levels.items():
+        if name not in known:
+            raise CalibrationError(
+                f"--levels {name}=...: no factor '{name}' (known: {', '.join(known)})"
+            )
+        bad = [lb for lb in labels if lb not in known[name]]
+        if bad or not labels:
+            raise CalibrationError(
+                f"--levels {name}={','.join(labels)}: factor '{name}' has the levels "
+                f"{', '.join(known[name])}"
+            )
+    return {k: list(v) for k, v in levels.items()}
 
 
 def _fixed_value(prm: OpenParameter, text: Any) -> Any:

@@ -163,6 +163,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
             evaluations=args.evaluations,
             trials=args.trials,
             fixed=dict(args.fix or []),
+            levels={name: value.split(",") for name, value in args.levels or []},
             workers=args.workers,
             scheduler=scheduler,
             stream=None if args.quiet else sys.stderr,
@@ -281,6 +282,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         action="append",
         metavar="NAME=VALUE",
         help="hold an open parameter at a value in this search (repeatable)",
+    )
+    cal.add_argument(
+        "--levels",
+        type=_fixed,
+        action="append",
+        metavar="FACTOR=LABEL,...",
+        help="search on these levels of a factor only (repeatable); the held-out verdict runs all",
     )
     cal.add_argument(
         "--workers", type=whole_number(1), help="processes per evaluation (default: all cores)"
