@@ -86,3 +86,13 @@ calibration:
       start: AvoidObstacle
       choices: [AvoidObstacle, SwirlObstacle]
       why: Appendix I prints the radial schema, MissionLab also has SWIRL_STATIC_OBSTACLES; last, as it renames the behaviour the gain above names
+    - name: pusher_avoidance
+      set: assemblages.PushToGoal.behaviors.AvoidObstacle.behavior
+      start: AvoidObstacle
+      choices: [AvoidObstacle, SwirlObstacle]
+      why: as mark_avoidance, for the pusher
+    - name: shill_avoidance
+      set: assemblages.GoToGoal.behaviors.AvoidObstacle.behavior
+      start: AvoidObstacle
+      choices: [AvoidObstacle, SwirlObstacle]
+      why: as mark_avoidance, for the shill (after shill_sphere, which names the behaviour)
