@@ -108,7 +108,7 @@ def test_fix_holds_an_open_parameter(tmp_path):
     f = _project(tmp_path)
     out = tmp_path / "cal"
     calibrate(f, out, optimizer="differential-evolution", fixed={"hold": "fixed"}, stream=None)
-    assert {r["hold"] for r in _history(out)} == {'"fixed"'}
+    assert {r["hold"] for r in _history(out)} == {"fixed"}
     with pytest.raises(CalibrationError, match="no open parameter 'speed'"):
         calibrate(f, tmp_path / "other", fixed={"speed": "1"}, stream=None)
     with pytest.raises(CalibrationError, match="outside its range"):

@@ -223,7 +223,18 @@ def _columns(names: list[str]) -> list[str]:
     return ["evaluation", *names, "x2", "holm_cells", "findings_missed", "seconds"]
 
 
-def read_history(out: Path, names: list[str]) -> list[Evaluation]:
+def _cell(value: Any) -> str:
+    """A value as history.csv writes it: text as it is, numbers and booleans as JSON."""
+    return value if isinstance(value, str) else json.dumps(value)
+
+
+def _read_cell(prm: OpenParameter, text: str) -> Any:
+    if prm.choices is not None:
+        return next((c for c in prm.choices if _cell(c) == text), text)
+    return _value(prm, json.loads(text))
+
+
+def read_history(out: Path, open_params: list[OpenParameter]) -> list[Evaluation]:
     """The evaluations already in history.csv."""
     path = out / HISTORY
     if not path.is_file():
@@ -231,7 +242,7 @@ def read_history(out: Path, names: list[str]) -> list[Evaluation]:
     rows = list(csv.DictReader(io.StringIO(path.read_text())))
     out_rows = []
     for r in rows:
-        params = {n: json.loads(r[n]) for n in names}
+        params = {p.name: _read_cell(p, r[p.name]) for p in open_params}
         out_rows.append(
             Evaluation(
                 int(r["evaluation"]),
@@ -253,7 +264,7 @@ def _write_history(out: Path, names: list[str], history: list[Evaluation]) -> No
         w.writerow(
             [
                 e.index,
-                *(json.dumps(e.params[n]) for n in names),
+                *(_cell(e.params[n]) for n in names),
                 repr(e.x2),
                 e.holm_cells,
                 e.findings_missed,
@@ -481,7 +492,7 @@ def calibrate(
     out = Path(out)
     _open_folder(out, _manifest(exp, optimizer, search_trials, budget, fixed, levels))
     runner = Runner(exp, workers, scheduler)
-    history = read_history(out, names)
+    history = read_history(out, cal.parameters)
     result = Outcome(out, history, None, None)
 
     def evaluate(free_params: Params) -> float:
