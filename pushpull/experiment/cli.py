@@ -108,6 +108,15 @@ def _record_trials(plan, out: Path, args: argparse.Namespace) -> int:
     return 0
 
 
+def _verdict_line(v) -> str:
+    """'does not match (X2 = 141.4, limit 43.77; 5 Holm-significant cells; seeds 2019, 7)'."""
+    word = {True: "matches", False: "does not match", None: "not judged"}[v.matches]
+    return (
+        f"{word} (X2 = {v.test.x2:.1f}, limit {v.test.critical:.2f}; {len(v.holm_cells)} "
+        f"Holm-significant cells; seeds {', '.join(map(str, v.seeds))})"
+    )
+
+
 def cmd_report(args: argparse.Namespace) -> int:
     from pushpull.experiment.report import write_report
     from pushpull.experiment.store import StoreError
@@ -123,11 +132,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     print(f"wrote {outcome.report} and {len(outcome.figures)} figure files")
     v = outcome.verdict
     if v is not None and v.test is not None:
-        word = {True: "matches", False: "does not match", None: "not judged"}[v.matches]
-        print(
-            f"verdict: {word} (X2 = {v.test.x2:.1f}, limit {v.test.critical:.2f}; "
-            f"{len(v.holm_cells)} Holm-significant cells; seeds {', '.join(map(str, v.seeds))})"
-        )
+        print(f"verdict: {_verdict_line(v)}")
         for criterion, ok, here in v.criteria:
             status = "met" if ok else ("MISSED" if ok is False else "not judged")
             print(f"  {status:<11} {criterion}: {here}")
@@ -189,17 +194,12 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         print(f"wrote {outcome.best_file}")
     v = outcome.test
     if v is not None and v.test is not None:
-        word = {True: "matches", False: "does not match", None: "not judged"}[v.matches]
-        print(
-            f"held-out seeds {', '.join(map(str, v.seeds))}: {word} (X2 = {v.test.x2:.1f}, "
-            f"limit {v.test.critical:.2f}; {len(v.holm_cells)} Holm-significant cells); "
-            f"report in {outcome.report}"
-        )
+        print(f"held-out: {_verdict_line(v)}; report in {outcome.report}")
     return 0
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
-    """Add `experiment validate`, `experiment run` and `experiment report`."""
+    """Add `experiment validate`, `experiment run`, `experiment report` and `calibrate`."""
     exp = sub.add_parser("experiment", help="run factor-grid experiments and report on them")
     esub = exp.add_subparsers(dest="action", required=True)
 
