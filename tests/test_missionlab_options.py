@@ -157,3 +157,13 @@ def test_asynchronous_vectors_are_recorded_as_each_robot_summed_them(root):
     assert total.shape[:3] == (21, 1, 2) and np.abs(total[:-1]).sum() > 0
     # The terms add up to the sum each robot moved by.
     assert np.allclose(terms.sum(axis=3), total, atol=1e-5)
+
+
+def test_asynchronous_transitions_are_recorded_at_each_robots_turn(root):
+    sc = _scenario(root, "asynchronous")
+    _, r = simulate(sc, seed=3, trials=2, steps=120, record=True)
+    fired = r.trace_fired
+    assert fired is not None and fired.shape[1:] == r.trace_state.shape[1:]
+    # A robot whose state changed at a step has the transition that fired recorded there.
+    changed = r.trace_state[1:] != r.trace_state[:-1]
+    assert changed.any() and (fired[1 : len(changed) + 1][changed] >= 0).all()
