@@ -405,6 +405,10 @@ def build_parser() -> argparse.ArgumentParser:
     _watch_options(tanim)
     tanim.set_defaults(func=cmd_trace_animate)
 
+    from pushpull.tracecompare import add_parser as add_trace_compare
+
+    add_trace_compare(tsub)
+
     schema = sub.add_parser("schema", help="print the JSON Schema of a file format")
     schema.add_argument("kind", choices=["mission", "assemblage", "scenario", "experiment"])
     schema.set_defaults(func=cmd_schema)

@@ -25,7 +25,8 @@ def cmd_export(args: argparse.Namespace) -> int:
     for path in written:
         print(f"wrote {path}")
     print(
-        f"try it:  python {out / 'main.py'} --headless   (needs: pip install robotarium-python-simulator)"
+        f"try it:  python {out / 'main.py'} --headless   (needs the Robotarium's simulator: "
+        "pip install git+https://github.com/robotarium/robotarium_python_simulator)"
     )
     print(f"submit:  see {out / 'README.md'}")
     return 0

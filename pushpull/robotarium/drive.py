@@ -19,6 +19,7 @@ from __future__ import annotations
 import importlib
 import inspect
 import math
+import os
 import random
 import sys
 import types
@@ -64,15 +65,29 @@ class Rps:
         getattr(robotarium, self.finish_name)()
 
 
-def _version() -> str:
+def _version(module=None) -> str:
+    """The installed distribution's version, where the `rps` imported is that distribution's.
+
+    The library's `__version__.py` is empty in every generation, so the version comes from the
+    package metadata; an `rps` imported from elsewhere (a checkout on PYTHONPATH) is "unknown".
+    """
     try:
-        from importlib.metadata import PackageNotFoundError, version
+        from importlib.metadata import PackageNotFoundError, distribution
     except ImportError:  # pragma: no cover - Python < 3.8
         return "unknown"
+    where = getattr(module, "__file__", None)
     for name in (DISTRIBUTION, "rps"):
         try:
-            return version(name)
+            dist = distribution(name)
         except PackageNotFoundError:
+            continue
+        if where is None:
+            return dist.version
+        try:
+            mine = str(dist.locate_file("rps/robotarium.py"))
+            if os.path.realpath(mine) == os.path.realpath(where):
+                return dist.version
+        except (OSError, TypeError, ValueError):
             continue
     return "unknown"
 
@@ -120,10 +135,10 @@ def find_rps() -> Rps:
     if callable(getattr(cls, "initialize", None)):
         startup = startup_spacing(getattr(barriers, "create_uni_barrier_certificate", None))
     if generation == "2.x":  # its limits are class constants: refuse now, not mid-run
-        Limits.of(cls, f"rps {_version()} (2.x)")
+        Limits.of(cls, f"rps {_version(robotarium)} (2.x)")
     return Rps(
         generation=generation,
-        version=_version(),
+        version=_version(robotarium),
         Robotarium=cls,
         barrier_factory=getattr(barriers, barrier_name),
         barrier_name=barrier_name,

@@ -174,6 +174,8 @@ def render(scenario: Scenario, seed: int | None = None, steps: int | None = None
         "team": pprint.pformat(data, width=99, sort_dicts=False),
         "world": pprint.pformat(world_info(team), width=99, sort_dicts=False),
         "data_file": DATA_FILE,
+        "startup_spacing": f"{startup_spacing():.2f}",
+        "n_marks": team.measure_agents.stop - team.measure_agents.start,
         "poses": pprint.pformat(poses.tolist(), width=99),  # repr: every bit of each float
         "startup_seed": startup_seed(seed),
         "safety_radius": SAFETY_RADIUS,
