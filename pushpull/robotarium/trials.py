@@ -2,8 +2,9 @@
 
     python -m pushpull.robotarium.trials scenarios/robotarium.yaml --seeds 0-19
 
-One row per seed (steps, measured agents in the region, violations, closest approach, largest
-wheel speed), then the totals. docs/robotarium.md quotes its output.
+One row per seed (iterations of the library's start-up phase, steps, measured agents in the
+region, violations, closest approach between the library's collision points, largest wheel
+speed), then the totals, for the `rps` importable here. docs/robotarium.md quotes its output.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import statistics
 import sys
 import time
 
-from pushpull.robotarium import robotarium_target
+from pushpull.robotarium import find_rps, robotarium_target
 from pushpull.runtime import Runtime
 from pushpull.spec import load_scenario
 
@@ -30,6 +31,7 @@ def run_seed(scenario, seed: int, steps: int | None = None) -> dict:
     report = target.report()
     return {
         "seed": seed,
+        "startup": report["startup_iterations"],
         "steps": int(result.steps_run[0]),
         "in_region": int(result.in_region[0]),
         "measured": result.n_measured,
@@ -46,26 +48,35 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--steps", type=int, help="step limit (default: the scenario's)")
     args = parser.parse_args(argv)
     scenario = load_scenario(args.scenario)
-    print("seed  steps  in  boundary collision actuator barrier  closest  max_wheel")
+    lib = find_rps()
+    print(f"rps {lib.version} ({lib.generation})")
+    print("seed startup  steps  in  boundary collision actuator barrier  closest  max_wheel")
     rows = []
     start = time.perf_counter()
     for seed in _seeds(args.seeds):
         r = run_seed(scenario, seed, args.steps)
         rows.append(r)
         print(
-            f"{r['seed']:>4} {r['steps']:>6} {r['in_region']:>3} {r['boundary']:>9} "
+            f"{r['seed']:>4} {r['startup']:>7} {r['steps']:>6} {r['in_region']:>3} {r['boundary']:>9} "
             f"{r['collision']:>9} {r['actuator']:>8} {r['barrier_failures']:>7} "
             f"{r['closest']:>8.3f} {r['max_wheel']:>10.2f}",
             flush=True,
         )
     done = [r for r in rows if r["in_region"] == r["measured"]]
     steps = [r["steps"] for r in done]
+    startup = [r["startup"] for r in rows]
+    if any(startup):
+        print(
+            f"start-up phase: median {statistics.median(startup)}, range {min(startup)}-{max(startup)} iterations"
+        )
     print(
         f"{scenario.spec.name}: all {rows[0]['measured']} in the region in {len(done)} of "
         f"{len(rows)} trials; steps when all in: median "
         f"{statistics.median(steps) if steps else '-'}, range "
         f"{(min(steps), max(steps)) if steps else '-'}; mean in the region "
-        f"{statistics.mean(r['in_region'] for r in rows):.2f}"
+        f"{statistics.mean(r['in_region'] for r in rows):.2f}; at least "
+        f"{max(rows[0]['measured'] - 1, 0)} in {sum(r['in_region'] >= r['measured'] - 1 for r in rows)} "
+        f"of {len(rows)}"
     )
     print(
         "violations: boundary {}, collision {}, actuator {}, barrier failures {}; closest "
