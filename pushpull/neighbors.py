@@ -20,6 +20,12 @@ role (the pushers, the shills) and is the reason large-team scenarios give range
 `among` (bool [B, N]) says which column agents matter at all: the sparse form leaves the others
 out (the dense form ignores it; callers mask as before).
 
+The closest seen robot of a set has its own query, `percepts.nearest(rows, cols, radius)`: on
+the sparse form a nearest-neighbour search (k = 2, bounded by the radius) on the columns' tree,
+with an exact search of every pair within the radius only for the rows it cannot settle (the
+nearest is hidden by an obstacle, or another column is as close to within rounding), so the
+answer, ties to the lowest column included, is the dense form's.
+
 Why the two forms agree exactly: pairs are kept in (trial, row, column) order and every
 reduction over the columns adds one product at a time in that order, starting from zero (with
 np.bincount; it is also the order of numpy's einsum over such blocks); pairs the sparse form
@@ -50,6 +56,10 @@ SIGHT_FILTER = 2048
 #: A query whose block (rows x columns of one trial) has at most this many pairs enumerates
 #: the whole block instead of searching a tree.
 BLOCK_PAIRS = 4096
+
+#: A query whose rows and (relevant) columns both number more than 1/SHARED_PAIRS of the team
+#: takes its pairs from one search among all agents, shared by the queries of the same radius.
+SHARED_PAIRS = 8
 
 #: The radius handed to the KD-tree is widened by this factor, so that rounding in the tree's
 #: own distance arithmetic never drops a pair whose distance computed here is within radius.
@@ -151,6 +161,16 @@ def _key(sel: slice | np.ndarray) -> tuple:
     if isinstance(sel, slice):
         return ("s", sel.start, sel.stop, sel.step)
     return ("a", np.asarray(sel).tobytes())
+
+
+def _first_min(slot: np.ndarray, key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For pairs grouped by `slot` (columns ascending within a group): each group's slot and
+    the index of its first pair holding the group's smallest `key` (ties: the lowest column)."""
+    start = np.flatnonzero(np.concatenate(([True], slot[1:] != slot[:-1])))
+    low = np.minimum.reduceat(key, start)
+    hit = np.flatnonzero(key == np.repeat(low, np.diff(np.append(start, len(key)))))
+    first = hit[np.concatenate(([True], slot[hit[1:]] != slot[hit[:-1]]))]
+    return slot[first], first
 
 
 # --- the two forms of a query's answer -----------------------------------------------------------
@@ -296,12 +316,7 @@ class SparsePairs(Pairs):
         if len(key):
             # Pairs come grouped by slot, columns ascending: the first pair holding its group's
             # smallest key is the closest, ties going to the lowest column.
-            slot = self.slot
-            start = np.flatnonzero(np.concatenate(([True], slot[1:] != slot[:-1])))
-            low = np.minimum.reduceat(key, start)
-            hit = np.flatnonzero(key == np.repeat(low, np.diff(np.append(start, len(key)))))
-            first = hit[np.concatenate(([True], slot[hit[1:]] != slot[hit[:-1]]))]
-            where = slot[first]
+            where, first = _first_min(self.slot, key)
             best[where] = key[first]
             offset[where, 0] = self.ox[first]
             offset[where, 1] = self.oy[first]
@@ -366,6 +381,13 @@ class DenseIndex:
             found = self._cache[key] = DensePairs(self, rows, cols)
         return found
 
+    def nearest(self, rows, cols, radius: float) -> tuple[np.ndarray, np.ndarray]:
+        near = self.query(rows, cols)
+        key = np.where(near.visible & (near.dist <= radius), near.dist, np.inf)
+        best, offset = near.closest(key)
+        offset[best == np.inf] = 0.0
+        return best, offset
+
 
 def _kdtree(points: np.ndarray) -> cKDTree:
     """A KD-tree of `points`; scipy.spatial is imported here, by the first run that needs one."""
@@ -390,6 +412,55 @@ class SparseIndex:
             tree = self._trees[(key, b)] = _kdtree(self.pos[b, idx])
         return tree
 
+    def _everyone(self, b: int) -> cKDTree:
+        """The tree of all agents of trial `b`: one per step, shared by every query."""
+        return self._tree(("s", 0, self.n, None), b, slice(0, self.n))
+
+    def _geometry(self, b: int, ai: np.ndarray, aj: np.ndarray) -> tuple:
+        """Offsets from agents `aj` to agents `ai` of trial `b`, distances and line of sight."""
+        x, y = self._xy()
+        ai, aj = b * self.n + ai, b * self.n + aj
+        xi, yi, xj, yj = x[ai], y[ai], x[aj], y[aj]
+        ox, oy = xi - xj, yi - yj
+        dist = np.sqrt(ox * ox + oy * oy)
+        visible = ai != aj
+        if len(self.radii) and len(ai):
+            _hide(visible, xi, yi, xj - xi, yj - yi, self.centers, self.radii)
+        return ox, oy, dist, visible
+
+    def _shared(self, b: int, reach: float) -> tuple[np.ndarray, np.ndarray]:
+        """Every directed pair (i, j) of agents of trial `b` within `reach`, in (i, j) order:
+        found once per step and reach, and cut by every query that uses it."""
+        key = ("pairs", b, reach)
+        found = self._cache.get(key)
+        if found is None:
+            pq = self._everyone(b).query_pairs(reach, output_type="ndarray")
+            code = np.concatenate([pq[:, 0] * self.n + pq[:, 1], pq[:, 1] * self.n + pq[:, 0]])
+            code.sort()
+            found = self._cache[key] = np.divmod(code, self.n)
+        return found
+
+    def _search(self, b, rows, ri, cols, ci, jl, among, reach):
+        """Agent pairs (i, j) of trial `b` within `reach`, including every row-column pair
+        within it (and maybe others: the caller keeps the row-column ones): the smaller side
+        (the rows, or the columns that matter) searched with its own tree against everyone's."""
+        n, m = len(ri), len(jl)
+        if n <= m:
+            tkey, idx = _key(rows), ri
+        elif among is None:
+            tkey, idx = _key(cols), ci
+        else:
+            tkey, idx = ("among", among[b].tobytes()), ci[jl]
+        key = ("with", tkey, b, reach)
+        found = self._cache.get(key)
+        if found is None:
+            pairs = self._tree(tkey, b, idx).sparse_distance_matrix(
+                self._everyone(b), reach, output_type="ndarray"
+            )
+            found = self._cache[key] = (idx[pairs["i"]], pairs["j"].astype(np.intp))
+        mine, other = found
+        return (mine, other) if n <= m else (other, mine)
+
     def query(self, rows, cols, radius=None, among=None) -> SparsePairs:
         key = (
             rows.start,
@@ -407,53 +478,134 @@ class SparseIndex:
         everyone = np.arange(self.n)
         ri, ci = everyone[rows], everyone[cols]
         n, m = len(ri), len(ci)
-        rkey, ckey = _key(rows), _key(cols)
-        # Row position of each agent (-1: not a row agent); whether every row agent is a column.
+        # Each agent's row and column position (-1: not a row, not a column agent). Row and
+        # column agents come in ascending order, so (agent, agent) order is (row, column) order.
         slot = np.full(self.n, -1)
         slot[ri] = np.arange(n)
-        member = np.zeros(self.n, dtype=bool)
-        member[ci] = True
-        rows_in_cols = bool(member[ri].all())
-        parts_b, parts_ij = [], []
+        colpos = np.full(self.n, -1)
+        colpos[ci] = np.arange(m)
+        parts = []
         for b in range(self.batch):
             jl = np.arange(m) if among is None else np.flatnonzero(among[b, ci])
             if n == 0 or len(jl) == 0:
                 continue
             if radius is None or n * len(jl) <= BLOCK_PAIRS:
-                ij = (np.arange(n)[:, None] * m + jl[None, :]).ravel()
+                i, j = np.repeat(np.arange(n), len(jl)), np.tile(jl, n)
+                parts.append((b, i, j, *self._geometry(b, ri[i], ci[j])))
+            elif among is None and min(n, m) * SHARED_PAIRS > self.n:
+                src, dst = self._shared(b, radius * _WIDEN)
+                if isinstance(rows, slice):  # a run of the list, the rows being contiguous
+                    cut = slice(*np.searchsorted(src, [ri[0], ri[-1] + 1]))
+                    src, dst = src[cut], dst[cut]
+                j = colpos[dst]
+                keep = j >= 0
+                if not isinstance(rows, slice):
+                    keep &= slot[src] >= 0
+                if not np.logical_and.reduce(keep):
+                    src, dst, j = src[keep], dst[keep], j[keep]
+                parts.append((b, slot[src], j, *self._geometry(b, src, dst)))
             else:
-                reach = radius * _WIDEN
-                tcols = self._tree(ckey, b, ci) if among is None else _kdtree(self.pos[b, ci[jl]])
-                if rows_in_cols and among is None:
-                    # One search among the columns; keep the directed pairs leaving a row agent.
-                    pq = tcols.query_pairs(reach, output_type="ndarray")
-                    src = np.concatenate([pq[:, 0], pq[:, 1]])
-                    dst = np.concatenate([pq[:, 1], pq[:, 0]])
-                    i = slot[ci[src]]
-                    keep = i >= 0
-                    i, j = i[keep], dst[keep]
-                else:
-                    found = self._tree(rkey, b, ri).sparse_distance_matrix(
-                        tcols, reach, output_type="ndarray"
-                    )
-                    i, j = found["i"].astype(np.intp), jl[found["j"]]
-                ij = np.sort(i * m + j)  # (row, column) order
-            parts_b.append(np.full(len(ij), b))
-            parts_ij.append(ij)
-        if parts_b:
-            b, ij = np.concatenate(parts_b), np.concatenate(parts_ij)
+                i, j = self._search(b, rows, ri, cols, ci, jl, among, radius * _WIDEN)
+                i, j = slot[i], colpos[j]
+                keep = (i >= 0) & (j >= 0)
+                if among is not None:
+                    keep &= among[b, ci[np.maximum(j, 0)]]
+                i, j = np.divmod(np.sort(i[keep] * m + j[keep]), m)  # (row, column) order
+                parts.append((b, i, j, *self._geometry(b, ri[i], ci[j])))
+        if not parts:
+            none = np.zeros(0, dtype=np.intp)
+            return SparsePairs(self.batch, n, m, none, none, none, *self._geometry(0, none, none))
+        if len(parts) == 1:
+            b, i, j, ox, oy, dist, visible = parts[0]
+            b = np.full(len(i), b)
         else:
-            b = ij = np.zeros(0, dtype=np.intp)
-        i, j = ij // m if m else ij, ij % m if m else ij
-        at_i, at_j = b * self.n + ri[i], b * self.n + ci[j]
+            b = np.concatenate([np.full(len(p[1]), p[0]) for p in parts])
+            i, j, ox, oy, dist, visible = (
+                np.concatenate([p[k] for p in parts]) for k in range(1, 7)
+            )
+        return SparsePairs(self.batch, n, m, b, i, j, ox, oy, dist, visible)
+
+    def nearest(self, rows, cols, radius: float) -> tuple[np.ndarray, np.ndarray]:
+        key = ("nearest", rows.start, rows.stop, _key(cols), radius)
+        found = self._cache.get(key)
+        if found is None:
+            found = self._cache[key] = self._nearest(rows, cols, radius)
+        return found
+
+    def _nearest(self, rows, cols, radius: float) -> tuple[np.ndarray, np.ndarray]:
+        everyone = np.arange(self.n)
+        ri, ci = everyone[rows], everyone[cols]
+        n, m = len(ri), len(ci)
+        best = np.full((self.batch, n), np.inf)
+        offset = np.zeros((self.batch, n, 2))
+        if n == 0 or m == 0:
+            return best, offset
         x, y = self._xy()
+        reach = radius * _WIDEN
+        k = min(2, m)
+        slot = np.full(self.n, -1)
+        slot[ri] = np.arange(n)
+        for b in range(self.batch):
+            # The two nearest columns by the tree's own distances (m: none within reach),
+            # asked in the order of everyone's tree: neighbouring queries one after another
+            # search the same branches (a quarter faster on the scale scenario).
+            order = slot[self._everyone(b).indices]
+            order = order[order >= 0]
+            kd, kj = np.empty((n, k)), np.empty((n, k), dtype=np.intp)
+            kd[order], kj[order] = (
+                a.reshape(n, k)
+                for a in self._tree(_key(cols), b, ci).query(
+                    self.pos[b, ri[order]], k=k, distance_upper_bound=reach
+                )
+            )
+            row = np.flatnonzero(kj[:, 0] < m)
+            at_i, at_j = b * self.n + ri[row], b * self.n + ci[kj[row, 0]]
+            xi, yi, xj, yj = x[at_i], y[at_i], x[at_j], y[at_j]
+            ox, oy = xi - xj, yi - yj
+            dist = np.sqrt(ox * ox + oy * oy)
+            seen = at_i != at_j
+            if len(self.radii) and len(row):
+                _hide(seen, xi, yi, xj - xi, yj - yi, self.centers, self.radii)
+            # Settled: the nearest is seen and every other column is farther, even allowing
+            # for rounding in the tree's distances; or the nearest is beyond the radius, and
+            # with it every other column.
+            second = kd[row, 1] if k > 1 else np.full(len(row), np.inf)
+            alone = seen & (second > dist * _WIDEN)
+            beyond = dist > reach * _WIDEN
+            take = alone & (dist <= radius)
+            best[b, row[take]] = dist[take]
+            offset[b, row[take], 0] = ox[take]
+            offset[b, row[take], 1] = oy[take]
+            rest = row[~(alone | beyond)]
+            if len(rest):
+                self._nearest_exact(b, _key(cols), ri, ci, rest, radius, best, offset)
+        return best, offset
+
+    def _nearest_exact(self, b, ckey, ri, ci, rest, radius, best, offset) -> None:
+        """The closest seen column within `radius` of each of the row agents `rest` of trial
+        `b`, from every pair within the radius (written into `best` and `offset`)."""
+        found = self._tree(ckey, b, ci).query_ball_point(
+            self.pos[b, ri[rest]], radius * _WIDEN, return_sorted=True
+        )
+        counts = np.fromiter((len(f) for f in found), dtype=np.intp, count=len(found))
+        if not counts.sum():
+            return
+        j = np.concatenate([np.asarray(f, dtype=np.intp) for f in found])
+        slot = np.repeat(np.arange(len(rest)), counts)
+        x, y = self._xy()
+        at_i, at_j = b * self.n + ri[rest[slot]], b * self.n + ci[j]
         xi, yi, xj, yj = x[at_i], y[at_i], x[at_j], y[at_j]
         ox, oy = xi - xj, yi - yj
         dist = np.sqrt(ox * ox + oy * oy)
-        visible = at_i != at_j
-        if len(self.radii) and len(b):
-            _hide(visible, xi, yi, xj - xi, yj - yi, self.centers, self.radii)
-        return SparsePairs(self.batch, n, m, b, i, j, ox, oy, dist, visible)
+        seen = at_i != at_j
+        if len(self.radii):
+            _hide(seen, xi, yi, xj - xi, yj - yi, self.centers, self.radii)
+        where, first = _first_min(slot, np.where(seen & (dist <= radius), dist, np.inf))
+        hit = np.isfinite(dist[first]) & seen[first] & (dist[first] <= radius)
+        where, first = rest[where[hit]], first[hit]
+        best[b, where] = dist[first]
+        offset[b, where, 0] = ox[first]
+        offset[b, where, 1] = oy[first]
 
     def _xy(self) -> tuple[np.ndarray, np.ndarray]:
         """The agents' x and y, flat [B * N] (trial-major)."""

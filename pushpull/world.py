@@ -136,6 +136,17 @@ class Percepts:
         index = self._sparse if self._sparse is not None else self._dense
         return index.query(rows, cols, radius, among)
 
+    def nearest(
+        self, rows: slice, cols: slice | np.ndarray, radius: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The closest seen column agent within `radius` of each row agent: its distance [B, n]
+        (inf where none) and the offset from it [B, n, 2] (zero where none).
+
+        Ties go to the lowest column; the same numbers on either neighbour method.
+        """
+        index = self._sparse if self._sparse is not None else self._dense
+        return index.nearest(rows, cols, radius)
+
     @property
     def offset(self) -> np.ndarray:
         """[B, N, N, 2] from j to i (built on first use)."""

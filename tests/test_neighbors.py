@@ -188,3 +188,56 @@ def test_whole_runs_agree(root, obstacle):
     assert np.array_equal(a.occupancy, b.occupancy)
     moved = a.trace_state[-1] != a.trace_state[0]
     assert moved.any(), "the run should reach some transitions"
+
+
+def _nearest_scene(world, batch: int, seed: int) -> np.ndarray:
+    """Robots on a whole-metre lattice (so that equal distances are exactly equal), some on one
+    spot, some with two columns at the same distance, some whose nearest is behind an obstacle."""
+    rng = np.random.default_rng(seed)
+    pos = rng.integers(20, 80, (batch, world.n_agents, 2)).astype(float)
+    pos[:, 1] = pos[:, 0]  # coincident
+    shills = world.roles["shill"]
+    pos[:, 2] = [30.0, 70.0]
+    pos[:, shills.start] = [33.0, 70.0]  # a tie: two shills 3 m from mark 2
+    pos[:, shills.start + 1] = [27.0, 70.0]
+    pos[:, 3] = [50.0, 50.0 - 6.0 - 3.0]  # nearest shill hidden by the obstacle at (50, 50)
+    pos[:, shills.start + 2] = [50.0, 50.0 + 6.0 + 1.0]
+    pos[:, shills.start + 3] = [50.0 - 18.0, 50.0 - 9.0]
+    pos[:, shills.start + 4 :] = [79.0, 79.0]  # out of the way
+    return pos
+
+
+def _nearest_by_pairs(p: Percepts, rows, cols, radius):
+    """The closest seen column within the radius, from the pairs' own `closest`."""
+    near = p.pairs(rows, cols, radius)
+    best, offset = near.closest(np.where(near.visible & (near.dist <= radius), near.dist, np.inf))
+    offset[~np.isfinite(best)] = 0.0
+    return best, offset
+
+
+@pytest.mark.parametrize("obstacles", [False, True], ids=["open", "obstacles"])
+@pytest.mark.parametrize("radius", [2.0, 3.0, 10.0, 40.0, 500.0])
+def test_nearest_is_the_closest_seen_pair_ties_to_the_lowest_column(obstacles, radius):
+    world = _world(obstacles)
+    pos = _nearest_scene(world, 3, seed=int(radius))
+    views = [Percepts.sense(pos, world, method=m) for m in ("dense", "kdtree")]
+    marks = world.roles["mark"]
+    cols_sets = [world.roles["shill"], slice(0, world.n_agents), np.array([0, 2, 71, 72, 73, 77])]
+    for cols in cols_sets:
+        results = [p.nearest(marks, cols, radius) for p in views]
+        for p in views:  # the pairs' answer, and a brute force one from the dense arrays
+            results.append(_nearest_by_pairs(p, marks, cols, radius))
+        d = views[0].dist[:, marks][:, :, cols]
+        key = np.where(views[0].visible[:, marks][:, :, cols] & (d <= radius), d, np.inf)
+        j = key.argmin(axis=2)
+        brute = np.take_along_axis(key, j[..., None], axis=2)[..., 0]
+        for best, offset in results:
+            assert np.array_equal(best, brute)
+            ox = views[0].offset[:, marks][:, :, cols, 0]
+            want = np.take_along_axis(ox, j[..., None], axis=2)[..., 0]
+            assert np.array_equal(offset[..., 0], np.where(np.isfinite(brute), want, 0.0))
+    # The scene has the cases it is meant to: a tie, and (with the obstacle) a hidden nearest.
+    best, offset = views[1].nearest(marks, world.roles["shill"], 40.0)
+    assert np.array_equal(offset[:, 2], np.tile([-3.0, 0.0], (3, 1)))  # the lower shill
+    assert np.array_equal(best[:, 3], np.full(3, 18.0 if obstacles else 16.0))
+    assert not views[1].dense_built

@@ -63,12 +63,8 @@ class FollowShill(Behavior):
 
     def __call__(self, p: Percepts) -> np.ndarray:
         r = self.params.sphere
-        # The closest seen shill counts only within R_S, so the search can stop there: the
-        # closest seen within R_S is the closest seen, whenever that one is within R_S.
-        near = p.pairs(self.agents, self.cols, r)
-        if near.m == 0:
-            return np.zeros((p.pos.shape[0], self.n, 2))
-        dmin, offset = near.closest(np.where(near.visible, near.dist, np.inf))
+        # The closest seen shill counts only within R_S, so the search stops there.
+        dmin, offset = p.nearest(self.agents, self.cols, r)
         toward = -offset  # [B, n, 2]
         # d / R_S along the unit vector toward / d (zero when unseen, beyond R_S, or at d = 0).
         scale = np.divide(1.0, r, out=np.zeros(dmin.shape), where=(dmin <= r) & (dmin > EPS))
