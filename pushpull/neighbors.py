@@ -43,6 +43,8 @@ import numpy as np
 if TYPE_CHECKING:
     from scipy.spatial import cKDTree
 
+from pushpull.obstacles import Obstacles
+
 #: The dense path serves teams of at most this many agents whose [B, N, N] arrays have at most
 #: DENSE_MAX_ENTRIES entries; larger ones use KD-trees (`choose`). Both limits are where the two
 #: paths cost the same on this project's scale scenario (benchmarks/scale.py, docs/performance.md).
@@ -93,20 +95,31 @@ def line_of_sight(pos: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> np
     The point of the segment closest to an obstacle's centre is found by projection (clamped to
     the segment); the pair is hidden when it lies within the radius. An agent never sees itself.
     """
+    obstacles = Obstacles.same(centers, radii, pos.shape[0])
     ox, oy, dist = _components(pos) if len(radii) else (None, None, None)
-    return _dense_sight(pos, ox, oy, dist, centers, radii)
+    return _dense_sight(pos, ox, oy, dist, obstacles)
 
 
-def _dense_sight(pos, ox, oy, dist, centers, radii) -> np.ndarray:
+def _squared(r, present):
+    """The radius squared, or -1 (nothing is that close) for an empty slot."""
+    return r * r if present is True else np.where(present, r * r, -1.0)
+
+
+def _dense_sight(pos, ox, oy, dist, obstacles: Obstacles) -> np.ndarray:
     b, n, _ = pos.shape
     visible = np.ones((b, n, n), dtype=bool)
-    if len(radii) and b * n * n < SIGHT_FILTER:
+    if len(obstacles) and b * n * n < SIGHT_FILTER:
         # The segment i -> j is -offset (negation is exact, so these are the same numbers).
-        _hide(visible, pos[..., 0][:, :, None], pos[..., 1][:, :, None], -ox, -oy, centers, radii)
-    elif len(radii):
+        slots = []
+        for k in range(len(obstacles)):
+            cx, cy, r, present = obstacles.slot(k, (1, 1))
+            slots.append((cx, cy, _squared(r, present)))
+        _hide(visible, pos[..., 0][:, :, None], pos[..., 1][:, :, None], -ox, -oy, slots)
+    elif len(obstacles):
         x, y = np.ascontiguousarray(pos[..., 0]), np.ascontiguousarray(pos[..., 1])
         flat = visible.reshape(-1)
-        for (cx, cy), r in zip(centers, radii, strict=True):
+        for k in range(len(obstacles)):
+            cx, cy, r, present = obstacles.slot(k, (1,))
             # Every point of the segment i -> j is at least (d_i + d_j - |ij|) / 2 from the
             # centre (d: the agents' distances to it): pairs with that bound clearly above the
             # radius cannot be hidden, so only the others go through the exact test, with the
@@ -114,28 +127,36 @@ def _dense_sight(pos, ox, oy, dist, centers, radii) -> np.ndarray:
             dx, dy = x - cx, y - cy
             dc = np.sqrt(dx * dx + dy * dy)
             both = dc[:, :, None] + dc[:, None, :]
-            slack = 1e-9 * (1.0 + abs(cx) + abs(cy) + r + float(dc.max()))
-            k = np.flatnonzero(both - dist <= 2.0 * r + slack)
+            big = np.max(np.abs(cx)) + np.max(np.abs(cy)) + np.max(r)
+            slack = 1e-9 * (1.0 + big + float(dc.max()))
+            reach = 2.0 * r if present is True else np.where(present, 2.0 * r, -np.inf)
+            if present is not True:
+                reach = reach[:, :, None]
+            k = np.flatnonzero(both - dist <= reach + slack)
             if len(k):
                 at = k // n  # the flat (trial, row) agent of each pair
                 seen = np.ones(len(k), dtype=bool)
                 xs, ys = x.ravel()[at], y.ravel()[at]
-                _hide(seen, xs, ys, -ox.ravel()[k], -oy.ravel()[k], ((cx, cy),), (r,))
+                if present is not True:  # each pair its trial's obstacle
+                    trial = k // (n * n)
+                    cx, cy, r = cx[trial, 0], cy[trial, 0], r[trial, 0]
+                _hide(seen, xs, ys, -ox.ravel()[k], -oy.ravel()[k], [(cx, cy, r * r)])
                 flat[k] &= seen
     visible.reshape(b, n * n)[:, :: n + 1] = False  # the diagonal
     return visible
 
 
-def _hide(visible, xi, yi, sx, sy, centers, radii) -> None:
-    """Clear `visible` where the segment (xi, yi) + t (sx, sy), t in [0, 1], meets an obstacle."""
+def _hide(visible, xi, yi, sx, sy, slots) -> None:
+    """Clear `visible` where the segment (xi, yi) + t (sx, sy), t in [0, 1], meets an obstacle:
+    `slots` holds each one's centre and radius squared (numbers, or arrays that broadcast)."""
     len2 = sx * sx + sy * sy
     safe = np.where(len2 > 0, len2, 1.0)
-    for (cx, cy), r in zip(centers, radii, strict=True):
+    for cx, cy, r2 in slots:
         t = (sx * (cx - xi) + sy * (cy - yi)) / safe
         np.minimum(np.maximum(t, 0.0, out=t), 1.0, out=t)  # clip (np.clip is slower)
         gx = (xi + t * sx) - cx
         gy = (yi + t * sy) - cy
-        visible &= gx * gx + gy * gy > r * r
+        visible &= gx * gx + gy * gy > r2
 
 
 @lru_cache(maxsize=64)
@@ -327,8 +348,8 @@ class SparsePairs(Pairs):
 class DenseIndex:
     """The team's [B, N, N] arrays, computed on first use, and the blocks cut from them."""
 
-    def __init__(self, pos, centers, radii, offset=None, dist=None, visible=None):
-        self.pos, self.centers, self.radii = pos, centers, radii
+    def __init__(self, pos, obstacles: Obstacles, offset=None, dist=None, visible=None):
+        self.pos, self.obstacles = pos, obstacles
         self.n = pos.shape[1]
         self._parts = None
         if offset is not None:
@@ -365,8 +386,8 @@ class DenseIndex:
     @property
     def visible(self) -> np.ndarray:
         if self._visible is None:
-            ox, oy, dist = self._components() if len(self.radii) else (None, None, None)
-            self._visible = _dense_sight(self.pos, ox, oy, dist, self.centers, self.radii)
+            ox, oy, dist = self._components() if len(self.obstacles) else (None, None, None)
+            self._visible = _dense_sight(self.pos, ox, oy, dist, self.obstacles)
         return self._visible
 
     @property
@@ -399,9 +420,17 @@ def _kdtree(points: np.ndarray) -> cKDTree:
 class SparseIndex:
     """KD-trees over the agents of each trial, built on demand and kept for the step."""
 
-    def __init__(self, pos, centers, radii):
-        self.pos, self.centers, self.radii = pos, centers, radii
+    def __init__(self, pos, obstacles: Obstacles):
+        self.pos = pos
         self.batch, self.n = pos.shape[:2]
+        # Per trial: each obstacle's centre and radius squared (the trial's own, when they vary).
+        self._obstacles = [
+            [
+                (float(c[0]), float(c[1]), float(r) * float(r))
+                for c, r in zip(*obstacles.trial(b), strict=True)
+            ]
+            for b in range(self.batch)
+        ]
         self._trees: dict = {}
         self._cache: dict = {}
         self._flat = None
@@ -424,8 +453,8 @@ class SparseIndex:
         ox, oy = xi - xj, yi - yj
         dist = np.sqrt(ox * ox + oy * oy)
         visible = ai != aj
-        if len(self.radii) and len(ai):
-            _hide(visible, xi, yi, xj - xi, yj - yi, self.centers, self.radii)
+        if self._obstacles[b] and len(ai):
+            _hide(visible, xi, yi, xj - xi, yj - yi, self._obstacles[b])
         return ox, oy, dist, visible
 
     def _shared(self, b: int, reach: float) -> tuple[np.ndarray, np.ndarray]:
@@ -564,8 +593,8 @@ class SparseIndex:
             ox, oy = xi - xj, yi - yj
             dist = np.sqrt(ox * ox + oy * oy)
             seen = at_i != at_j
-            if len(self.radii) and len(row):
-                _hide(seen, xi, yi, xj - xi, yj - yi, self.centers, self.radii)
+            if self._obstacles[b] and len(row):
+                _hide(seen, xi, yi, xj - xi, yj - yi, self._obstacles[b])
             # Settled: the nearest is seen and every other column is farther, even allowing
             # for rounding in the tree's distances; or the nearest is beyond the radius, and
             # with it every other column.
@@ -598,8 +627,8 @@ class SparseIndex:
         ox, oy = xi - xj, yi - yj
         dist = np.sqrt(ox * ox + oy * oy)
         seen = at_i != at_j
-        if len(self.radii):
-            _hide(seen, xi, yi, xj - xi, yj - yi, self.centers, self.radii)
+        if self._obstacles[b]:
+            _hide(seen, xi, yi, xj - xi, yj - yi, self._obstacles[b])
         where, first = _first_min(slot, np.where(seen & (dist <= radius), dist, np.inf))
         hit = np.isfinite(dist[first]) & seen[first] & (dist[first] <= radius)
         where, first = rest[where[hit]], first[hit]

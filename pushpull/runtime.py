@@ -85,21 +85,30 @@ class Runtime:
         seed: int,
         trials: list[int],
         neighbors: str | None = None,
+        seeds: list[int] | None = None,
     ):
-        """`neighbors`: 'dense', 'kdtree', or None to choose by team size (see neighbors.py)."""
+        """`neighbors`: 'dense', 'kdtree', or None to choose by team size (see neighbors.py).
+
+        `seeds`: each trial's own seed, for a batch of trials of several conditions (default:
+        `seed` for every trial); a trial's numbers depend only on its seed and index.
+        """
         self.team = team
         self.target = target
         self.seed = seed
         self.trials = list(trials)
+        self.seeds = [seed] * len(self.trials) if seeds is None else list(seeds)
+        if len(self.seeds) != len(self.trials):
+            raise ValueError(f"{len(self.seeds)} seeds for {len(self.trials)} trials")
+        pairs = list(zip(self.seeds, self.trials, strict=True))
         auto = choose(team.world.n_agents, len(self.trials))
         self.neighbors = auto if neighbors is None else neighbors
         self.motion = team.scenario.spec.motion
-        self._rngs = [trial_rng(seed, t, NOISE) for t in self.trials]
+        self._rngs = [trial_rng(s, t, NOISE) for s, t in pairs]
         self.asynchronous = self.motion.updates == "asynchronous"
-        self._order_rngs = [trial_rng(seed, t, ORDER) for t in self.trials]
+        self._order_rngs = [trial_rng(s, t, ORDER) for s, t in pairs]
         self._noise = np.empty(0)
         # Random triggers draw from a stream of their own, so that they change no other number.
-        self._draw_rngs = [trial_rng(seed, t, TRIGGERS) for t in self.trials] if team.draws else []
+        self._draw_rngs = [trial_rng(s, t, TRIGGERS) for s, t in pairs] if team.draws else []
         self._uniform = np.empty(0)
         self._which: dict[int, tuple] = {}
         # Steps of noise drawn at once: fewer for big teams, so the block stays a few MiB.

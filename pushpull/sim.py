@@ -30,17 +30,28 @@ def place(spec: ScenarioSpec, world: World, rng: np.random.Generator) -> np.ndar
 class Simulator:
     """Integrates velocities; arena walls stop robots and robots cannot enter obstacles."""
 
-    def __init__(self, spec: ScenarioSpec, world: World, seed: int, trials: list[int]):
+    def __init__(
+        self,
+        spec: ScenarioSpec,
+        world: World,
+        seed: int,
+        trials: list[int],
+        seeds: list[int] | None = None,
+    ):
+        """`seeds`: each trial's own seed (default: `seed` for every trial)."""
         self.spec = spec
         self.world = world
         self.seed = seed
         self.trials = list(trials)
+        self.seeds = [seed] * len(self.trials) if seeds is None else list(seeds)
+        if len(self.seeds) != len(self.trials):
+            raise ValueError(f"{len(self.seeds)} seeds for {len(self.trials)} trials")
         self.batch = len(self.trials)
         self.pos = np.zeros((self.batch, world.n_agents, 2))
 
     def reset(self) -> None:
-        for b, trial in enumerate(self.trials):
-            self.pos[b] = place(self.spec, self.world, trial_rng(self.seed, trial, PLACEMENT))
+        for b, (seed, trial) in enumerate(zip(self.seeds, self.trials, strict=True)):
+            self.pos[b] = place(self.spec, self.world, trial_rng(seed, trial, PLACEMENT))
         self._constrain(self.pos)
 
     def sense(self) -> np.ndarray:
@@ -53,15 +64,18 @@ class Simulator:
 
     def _constrain(self, pos: np.ndarray) -> None:
         self._walls(pos)
-        for c, r in zip(self.world.obstacle_centers, self.world.obstacle_radii, strict=True):
+        obstacles = self.world.obstacles(pos.shape[0])
+        for k in range(len(obstacles)):
+            cx, cy, r, present = obstacles.slot(k, (1,))
+            c = np.array([cx, cy]) if present is True else np.stack([cx, cy], axis=-1)
             rel = pos - c
             d = np.sqrt(rel[..., 0] ** 2 + rel[..., 1] ** 2)
-            inside = d < r
+            inside = d < r if present is True else (d < r) & present
             if inside.any():
                 # Push the robot out radially to the surface; at the exact centre, push along +x.
                 scale = np.where(d > 0, r / np.where(d > 0, d, 1.0), 0.0)
                 out = c + rel * scale[..., None]
-                out[..., 0] = np.where(inside & (d == 0), c[0] + r, out[..., 0])
+                out[..., 0] = np.where(inside & (d == 0), c[..., 0] + r, out[..., 0])
                 pos[inside] = out[inside]
         # An obstacle that reaches past a wall pushes robots through it: the walls win.
         self._walls(pos)

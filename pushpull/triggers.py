@@ -118,6 +118,7 @@ class Urged(Trigger):
     """Enough urging agents are in sight: the number of seen agents whose state urges >= threshold."""
 
     name = "urged"
+    per_trial_obstacles = True
     Params = UrgedParams
     formula = "count of seen agents j != i whose state urges >= threshold_i"
 
@@ -164,6 +165,7 @@ class RoleState(Trigger):
     """Another role is doing something: at least `count` of its agents are in one of `states`."""
 
     name = "role_state"
+    per_trial_obstacles = True
     Params = RoleStateParams
     formula = "#{agents of role in states} >= count"
 
@@ -203,6 +205,7 @@ class RoleAbsent(Trigger):
     """The team has no agent of a role (for missions that must also work without, say, a pusher)."""
 
     name = "role_absent"
+    per_trial_obstacles = True
     Params = RoleParams
     formula = "the scenario gives the role no agents"
 
@@ -224,6 +227,7 @@ class After(Trigger):
     """The agent has spent `steps` steps in its current state."""
 
     name = "after"
+    per_trial_obstacles = True
     Params = AfterParams
     formula = "steps in the current state >= steps"
 
@@ -243,6 +247,7 @@ class InRegion(Trigger):
     """The agent is inside a region."""
 
     name = "in_region"
+    per_trial_obstacles = True
     Params = RegionParams
     formula = "|x - centre| <= radius"
 
@@ -267,6 +272,7 @@ class AllInRegion(Trigger):
     """Every agent of a role is inside a region (false when the role has no agents)."""
 
     name = "all_in_region"
+    per_trial_obstacles = True
     Params = AllInRegionParams
     formula = "all agents of role inside the region"
 
@@ -305,6 +311,7 @@ class Near(Trigger):
     """At least `count` robots of `role` are in sight within `range` (the robot itself never counts)."""
 
     name = "near"
+    per_trial_obstacles = True
     Params = NearParams
     formula = "#{j of role : j seen by i, |x_j - x_i| <= range} >= count"
 
@@ -329,6 +336,7 @@ class Far(Trigger):
     """No robot of `role` is in sight within `range` (the negation of `near` with count 1)."""
 
     name = "far"
+    per_trial_obstacles = True
     Params = FarParams
     formula = "#{j of role : j seen by i, |x_j - x_i| <= range} = 0"
 
@@ -369,6 +377,7 @@ class CountInRegion(Trigger):
     """
 
     name = "count_in_region"
+    per_trial_obstacles = True
     Params = CountInRegionParams
     formula = "#{j of role : |x_j - centre| <= radius} >= at_least (or <= at_most)"
 
@@ -436,6 +445,7 @@ class MovedLess(Trigger):
     """
 
     name = "moved_less"
+    per_trial_obstacles = True
     Params = MovedLessParams
     formula = "time in state >= steps and |x_i(t) - x_i(t - steps)| < distance"
     stateful = True
@@ -486,6 +496,7 @@ class Chance(Trigger):
     """
 
     name = "chance"
+    per_trial_obstacles = True
     Params = ChanceParams
     formula = "u_i(t) < p, u uniform on [0, 1) from the trial's trigger stream"
     draws = 1

@@ -14,6 +14,7 @@ from pushpull.neighbors import (
     line_of_sight,
     pairwise,
 )
+from pushpull.obstacles import Obstacles
 
 __all__ = ["Percepts", "Region", "World", "line_of_sight", "pairwise"]
 
@@ -36,10 +37,31 @@ class World:
     obstacle_radii: np.ndarray  # [K]
     roles: dict[str, slice]  # role -> contiguous agent indices
     attributes: dict[str, np.ndarray] = field(default_factory=dict)  # name -> [N], NaN if unset
+    #: Set for a batch whose trials have obstacles of their own (an experiment's conditions
+    #: that differ only there, run as one batch); the obstacle_* fields are then the first's.
+    trial_obstacles: Obstacles | None = None
 
     @property
     def n_agents(self) -> int:
         return max((s.stop for s in self.roles.values()), default=0)
+
+    @property
+    def has_obstacles(self) -> bool:
+        """Whether any trial has an obstacle."""
+        if self.trial_obstacles is not None:
+            return bool(self.trial_obstacles.present.any())
+        return len(self.obstacle_radii) > 0
+
+    def obstacles(self, batch: int) -> Obstacles:
+        """The obstacles of each of `batch` trials (see pushpull.obstacles)."""
+        if self.trial_obstacles is None:
+            return Obstacles.same(self.obstacle_centers, self.obstacle_radii, batch)
+        if self.trial_obstacles.batch != batch:
+            raise ValueError(
+                f"this world's obstacles are set for {self.trial_obstacles.batch} trials, "
+                f"not {batch}"
+            )
+        return self.trial_obstacles
 
     def role_mask(self, roles: list[str] | None) -> np.ndarray:
         """Boolean [N] mask of the agents of the given roles (all agents when None)."""
@@ -91,9 +113,9 @@ class Percepts:
         self.uniform = uniform
         self.world = world
         self.method = method
-        centers, radii = world.obstacle_centers, world.obstacle_radii
-        self._dense = DenseIndex(pos, centers, radii, offset, dist, visible)
-        self._sparse = SparseIndex(pos, centers, radii) if method == "kdtree" else None
+        obstacles = world.obstacles(b)
+        self._dense = DenseIndex(pos, obstacles, offset, dist, visible)
+        self._sparse = SparseIndex(pos, obstacles) if method == "kdtree" else None
 
     @classmethod
     def sense(

@@ -35,6 +35,12 @@ class Bound:
     problem is reported at that parameter's line in the user's file.
     """
 
+    #: True when the class reads obstacles only through `World.obstacles(batch)` or the
+    #: percepts, so that trials of one batch may have different obstacles (an experiment's
+    #: conditions that differ only in them then run as one batch). Left False, a team using
+    #: the class runs each condition's trials in batches of their own.
+    per_trial_obstacles: ClassVar[bool] = False
+
     def __init__(self, params: BaseModel, world: World, agents: slice):
         self.params = params
         self.world = world

@@ -53,6 +53,7 @@ class Wander(Behavior):
     """
 
     name = "Wander"
+    per_trial_obstacles = True
     Params = WanderParams
     formula = (
         "1 in a uniformly random direction, held for a mean of `persistence` steps (geometric) "

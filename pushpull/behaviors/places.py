@@ -23,6 +23,7 @@ class StayNear(Behavior):
     """Drift back toward a start/goal point while within its radius (anchored wandering)."""
 
     name = "StayNear"
+    per_trial_obstacles = True
     Params = StayNearParams
     formula = "d / R_R toward the anchor for d <= R_R, else 0 (summed over the anchors)"
 
@@ -50,6 +51,7 @@ class GoToGoal(Behavior):
     """Head straight for the centre of a region."""
 
     name = "GoToGoal"
+    per_trial_obstacles = True
     Params = GoToGoalParams
     formula = "1 toward the goal's centre (0 at the centre)"
 
@@ -78,6 +80,7 @@ class AvoidObstacle(Behavior):
     """Move away from obstacles within the detection sphere; the vectors of all are summed."""
 
     name = "AvoidObstacle"
+    per_trial_obstacles = True
     Params = AvoidObstacleParams
     formula = (
         "inside for d <= r; (max - d) / (max - r) for r < d <= max; else 0, away from the centre "
@@ -85,17 +88,26 @@ class AvoidObstacle(Behavior):
     )
 
     def contributes(self) -> bool:
-        return len(self.world.obstacle_radii) > 0
+        return self.world.has_obstacles
 
     def __call__(self, p: Percepts) -> np.ndarray:
         pos = p.pos[:, self.agents]
         out = np.zeros(pos.shape)
         prm = self.params
-        for c, radius in zip(self.world.obstacle_centers, self.world.obstacle_radii, strict=True):
+        obstacles = self.world.obstacles(pos.shape[0])
+        for k in range(len(obstacles)):
+            cx, cy, radius, present = obstacles.slot(k, (1,))
             r = radius + prm.margin
             top = r + prm.sphere if prm.measured_from == "surface" else prm.sphere
-            direction, d = unit(pos - c)
-            out += direction * _magnitude(d, r, top, prm.inside)[..., None]
+            if present is True:
+                direction, d = unit(pos - np.array([cx, cy]))
+                mag = _magnitude(d, r, top, prm.inside)
+            else:
+                direction, d = unit(pos - _center(cx, cy))
+                ramp = np.divide(top - d, top - r, out=np.zeros(d.shape), where=top > r)
+                mag = np.where(d <= r, prm.inside, np.where(d <= top, ramp, 0.0))
+                mag = np.where(present, mag, 0.0)  # an empty slot: nothing to avoid
+            out += direction * mag[..., None]
         return out
 
 
@@ -164,3 +176,8 @@ class SwirlObstacle(Behavior):
             vec = np.stack([np.where(within, ax, tx), np.where(within, ay, ty)], axis=-1)
             out += vec * _magnitude(d, r, r + prm.sphere, prm.inside)[..., None]
         return out
+
+
+def _center(cx: np.ndarray, cy: np.ndarray) -> np.ndarray:
+    """[B, 1, 2] per-trial centres from [B, 1] x and y."""
+    return np.stack([cx, cy], axis=-1)

@@ -21,6 +21,7 @@ class Repel(Behavior):
     """Move away from each seen robot closer than the sphere; the vectors of all are summed."""
 
     name = "Repel"
+    per_trial_obstacles = True
     Params = RepelParams
     formula = "sum over seen robots j with d < R of (R - d) / R, away from j"
 
@@ -54,6 +55,7 @@ class FollowShill(Behavior):
     """Move toward the closest seen robot of a role (the shill), more strongly the farther it is."""
 
     name = "FollowShill"
+    per_trial_obstacles = True
     Params = FollowShillParams
     formula = "d / R_S toward the closest seen shill for d <= R_S, else 0"
 
@@ -90,6 +92,7 @@ class Pursue(Behavior):
     """Head for the point `distance` behind the centroid of the seen marks, as seen from the goal."""
 
     name = "Pursue"
+    per_trial_obstacles = True
     Params = PursueParams
     formula = (
         "1 toward c + distance * unit(c - goal), c = centroid of the seen marks in view; "

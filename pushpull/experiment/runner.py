@@ -1,21 +1,24 @@
-"""Running an experiment: every missing trial, conditions spread over worker processes.
+"""Running an experiment: every missing trial, batches spread over worker processes.
 
-The trials of one condition run as one batch through the runtime. Each trial draws from its own
-random streams, keyed by the condition's seed and the trial's index within the condition, so a
-trial's row does not depend on the batch it ran in, on the number of workers, or on whether the
-run was interrupted and continued.
+The trials of a condition run as one batch through the runtime, together with those of the
+conditions that differ from it only in their obstacles (pushpull.experiment.batching says which
+and how many). Each trial draws from its own random streams, keyed by its condition's seed and
+its index within the condition, and sees its own condition's obstacles, so a trial's row does
+not depend on the batch it ran in, on the number of workers, or on whether the run was
+interrupted and continued.
 """
 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import multiprocessing as mp
 import os
 import signal
 import sys
 import threading
 import time
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
@@ -23,7 +26,9 @@ from typing import Any, TextIO
 
 from pushpull import DISTRIBUTION, admission
 from pushpull.admission import HEADROOM, ROW, Estimate, admit, estimate_run
+from pushpull.compile import compile_team
 from pushpull.errors import SpecError
+from pushpull.experiment.batching import Batch, batch_key, plan_batches
 from pushpull.experiment.grid import Condition
 from pushpull.experiment.overrides import fingerprint
 from pushpull.experiment.spec import (
@@ -33,9 +38,11 @@ from pushpull.experiment.spec import (
     load_experiment,
 )
 from pushpull.experiment.store import FORMAT, TrialStore
+from pushpull.obstacles import Obstacles
 from pushpull.progress import Progress
 from pushpull.run import simulate
-from pushpull.runtime import RunResult
+from pushpull.runtime import RunResult, Runtime
+from pushpull.sim import Simulator
 from pushpull.spec import ScenarioSpec
 
 
@@ -56,6 +63,9 @@ class Plan:
     agents: list[int]  # per condition: robots in the team (to start the biggest first)
     manifest: dict[str, Any]
     trial_bytes: list[int] = field(default_factory=list)  # per condition: memory of one trial
+    # Per condition: what it shares with the conditions it may share a batch with (None:
+    # alone; see pushpull.experiment.batching). All None: every condition in its own batches.
+    keys: list[str | None] = field(default_factory=list)
 
 
 @dataclass
@@ -139,6 +149,57 @@ def run_condition(
     return trial_rows(exp, cond, scenario.spec, seed, result), time.process_time() - c0
 
 
+def run_batch(
+    exp: Experiment, parts: list[tuple[int, list[int]]], seeds: list[int], steps: int | None
+) -> list[tuple[int, list[dict[str, Any]], float]]:
+    """Run trials of one or more conditions (parts: condition index, trials) as one batch:
+    per condition its index, rows, and its share of the processor time used."""
+    if len(parts) == 1:
+        index, trials = parts[0]
+        rows, seconds = run_condition(exp, index, trials, seeds[index], steps)
+        return [(index, rows, seconds)]
+    c0 = time.process_time()
+    titles = "; ".join(f"{i} ({exp.conditions[i].title})" for i, _ in parts)
+    try:
+        loaded = [exp.load(exp.conditions[i])[0] for i, _ in parts]
+        team = compile_team(loaded[0])
+        obstacles, order, trial_seeds = [], [], []
+        for (index, trials), scenario in zip(parts, loaded, strict=True):
+            world = compile_team(scenario).world
+            obstacles += [(world.obstacle_centers, world.obstacle_radii)] * len(trials)
+            order += trials
+            trial_seeds += [seeds[index]] * len(trials)
+        team.world.trial_obstacles = Obstacles.per_trial(obstacles)
+        sim = Simulator(loaded[0].spec, team.world, trial_seeds[0], order, seeds=trial_seeds)
+        runtime = Runtime(team, sim, trial_seeds[0], order, seeds=trial_seeds)
+        result = runtime.run(steps or loaded[0].spec.steps)
+    except SpecError as exc:
+        raise ConditionFailed(f"conditions {titles}:\n{exc}") from None
+    except Exception as exc:  # a behaviour's failure, reported with its conditions
+        raise ConditionFailed(f"conditions {titles}: {exc}") from None
+    seconds = time.process_time() - c0
+    out, start = [], 0
+    for (index, trials), scenario in zip(parts, loaded, strict=True):
+        part = _trials_of(result, slice(start, start + len(trials)))
+        rows = trial_rows(exp, exp.conditions[index], scenario.spec, seeds[index], part)
+        out.append((index, rows, seconds * len(trials) / len(order)))
+        start += len(trials)
+    return out
+
+
+def _trials_of(result: RunResult, sl: slice) -> RunResult:
+    """The part of a batch's result that belongs to the trials `sl` (a run without traces)."""
+    return dataclasses.replace(
+        result,
+        seed=result.seed,
+        trials=result.trials[sl],
+        steps_run=result.steps_run[sl],
+        all_in_step=result.all_in_step[sl],
+        in_region=result.in_region[sl],
+        occupancy=result.occupancy[sl],
+    )
+
+
 def make_plan(
     exp: Experiment, seed: int | None = None, trials: int | None = None, steps: int | None = None
 ) -> Plan:
@@ -153,6 +214,9 @@ def make_plan(
     trial_bytes = [
         estimate_run(sc, 1, steps if steps is not None else sc.spec.steps).total
         for sc, _ in checked
+    ]
+    keys = [
+        batch_key(c, compile_team(sc)) for c, (sc, _) in zip(exp.conditions, checked, strict=True)
     ]
     files = [str(exp.file)] + [f for _, hook in checked for f in hook.files]
     try:
@@ -175,7 +239,7 @@ def make_plan(
         "factors": {f.name: [str(lv.label) for lv in f.levels] for f in exp.spec.factors},
         "pushpull": version,
     }
-    return Plan(exp, seed, trials, steps, columns, seeds, agents, manifest, trial_bytes)
+    return Plan(exp, seed, trials, steps, columns, seeds, agents, manifest, trial_bytes, keys)
 
 
 def default_workers() -> int:
@@ -220,8 +284,8 @@ def _init_worker(experiment_file: str, parent: int) -> None:
     _WORKER["experiment"] = load_experiment(experiment_file)
 
 
-def _task(index: int, trials: list[int], seed: int, steps: int | None):
-    return run_condition(_WORKER["experiment"], index, trials, seed, steps)
+def _task(parts: list[tuple[int, list[int]]], seeds: list[int], steps: int | None):
+    return run_batch(_WORKER["experiment"], parts, seeds, steps)
 
 
 def _stop(pool: ProcessPoolExecutor) -> None:
@@ -304,12 +368,18 @@ def _run(plan, store, client, workers, quiet, stream, scheduler, t0, c0) -> Outc
 
         workers = cluster.threads(client)
     else:
-        workers = max(1, min(workers or default_workers(), len(tasks) or 1))
+        workers = max(1, workers or default_workers())
+        keys = plan.keys or [None] * len(plan.experiment.conditions)
+        room = _room(plan, workers, len(tasks))
+        batches = plan_batches(tasks, keys, plan.agents, workers, room)
+        workers = max(1, min(workers, len(batches)))
     cpu: dict[int, float] = {}
     label = f"{plan.experiment.spec.experiment}"
     detail = f"{len(tasks)} conditions, {workers} worker{'s' if workers > 1 else ''}"
     if client is not None:
         detail += f" on {scheduler}"
+    elif len(batches) != len(tasks):
+        detail = f"{len(tasks)} conditions in {len(batches)} batches, {detail.split(', ', 1)[1]}"
     with (
         Progress(
             todo, label=label, unit="trials", detail=detail, quiet=quiet, stream=stream
@@ -325,11 +395,11 @@ def _run(plan, store, client, workers, quiet, stream, scheduler, t0, c0) -> Outc
         if client is not None:
             cluster.run_tasks(client, plan, tasks, save)
         elif workers == 1:
-            for index, missing in tasks:
-                rows, seconds = _one(plan, index, missing)
-                save(rows, index, seconds)
+            for batch in batches:
+                for index, rows, seconds in _one(plan, batch):
+                    save(rows, index, seconds)
         else:
-            _parallel(plan, tasks, workers, save)
+            _parallel(plan, batches, workers, save)
     store.finish()
     return Outcome(
         total=total,
@@ -356,6 +426,16 @@ def _admit_rows(plan: Plan) -> None:
     )
 
 
+def _room(plan: Plan, workers: int, tasks: int) -> list[int] | None:
+    """Per condition: the most of its trials one batch may hold in the memory there is
+    (None: no limit known)."""
+    free = admission.free_memory()
+    if free is None or not plan.trial_bytes:
+        return None
+    room = HEADROOM * free / max(1, min(workers, tasks))
+    return [max(1, int(room // per)) if per else plan.trials for per in plan.trial_bytes]
+
+
 def _pieces(plan: Plan, tasks: list[tuple[int, list[int]]], workers: int):
     """Split conditions whose trials would not fit in memory as one batch into pieces that do
     (a trial's row does not depend on the batch it runs in); refuse a single trial that does
@@ -363,7 +443,7 @@ def _pieces(plan: Plan, tasks: list[tuple[int, list[int]]], workers: int):
     free = admission.free_memory()
     if free is None:
         return tasks
-    room = HEADROOM * free / max(1, min(workers, len(tasks)))
+    limits = _room(plan, workers, len(tasks))
     out = []
     for index, missing in tasks:
         per = plan.trial_bytes[index] if plan.trial_bytes else 0
@@ -376,16 +456,16 @@ def _pieces(plan: Plan, tasks: list[tuple[int, list[int]]], workers: int):
                 "Give fewer robots or steps in this condition",
                 free=free,
             )
-        size = max(1, int(room // per)) if per else len(missing)
+        size = limits[index] if limits else len(missing)
         out += [(index, missing[k : k + size]) for k in range(0, len(missing), size)]
     return out
 
 
-def _one(plan: Plan, index: int, missing: list[int]) -> tuple[list[dict[str, Any]], float]:
-    return run_condition(plan.experiment, index, missing, plan.seeds[index], plan.steps)
+def _one(plan: Plan, batch: Batch) -> list[tuple[int, list[dict[str, Any]], float]]:
+    return run_batch(plan.experiment, batch.parts, plan.seeds, plan.steps)
 
 
-def _parallel(plan: Plan, tasks, workers: int, save) -> None:
+def _parallel(plan: Plan, batches: list[Batch], workers: int, save) -> None:
     pool = ProcessPoolExecutor(
         max_workers=workers,
         mp_context=_context(),
@@ -393,16 +473,12 @@ def _parallel(plan: Plan, tasks, workers: int, save) -> None:
         initargs=(str(plan.experiment.file), os.getpid()),
     )
     try:
-        pending: dict[Future, int] = {
-            pool.submit(_task, index, missing, plan.seeds[index], plan.steps): index
-            for index, missing in tasks
-        }
+        pending = {pool.submit(_task, b.parts, plan.seeds, plan.steps) for b in batches}
         while pending:
-            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
             for fut in finished:
-                index = pending.pop(fut)
-                rows, seconds = fut.result()
-                save(rows, index, seconds)
+                for index, rows, seconds in fut.result():
+                    save(rows, index, seconds)
     except BaseException:
         _stop(pool)
         raise
