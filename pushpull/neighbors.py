@@ -409,6 +409,13 @@ class DenseIndex:
         offset[best == np.inf] = 0.0
         return best, offset
 
+    def seen_count(self, rows, cols, radius, among, cap: int) -> np.ndarray:
+        near = self.query(rows, cols)
+        seen = near.visible & near.columns(among[:, cols])
+        if radius is not None:
+            seen = seen & (near.dist <= radius)
+        return np.minimum(near.count(seen), cap)
+
 
 def _kdtree(points: np.ndarray) -> cKDTree:
     """A KD-tree of `points`; scipy.spatial is imported here, by the first run that needs one."""
@@ -635,6 +642,40 @@ class SparseIndex:
         best[b, where] = dist[first]
         offset[b, where, 0] = ox[first]
         offset[b, where, 1] = oy[first]
+
+    def seen_count(self, rows, cols, radius, among, cap: int) -> np.ndarray:
+        everyone = np.arange(self.n)
+        ri, ci = everyone[rows], everyone[cols]
+        out = np.zeros((self.batch, len(ri)), dtype=np.intp)
+        reach = np.inf if radius is None else radius * _WIDEN
+        for b in range(self.batch):
+            idx = ci[among[b, ci]]
+            if cap == 0 or len(ri) == 0 or len(idx) == 0:
+                continue
+            tree = self._tree(("among", among[b].tobytes()), b, idx)
+            # The cap + 1 nearest (an agent may be among the columns: itself does not count).
+            k = min(cap + 1, len(idx))
+            _, kj = tree.query(self.pos[b, ri], k=k, distance_upper_bound=reach)
+            kj = kj.reshape(len(ri), k)
+            row, slot = np.nonzero(kj < len(idx))
+            _, _, dist, seen = self._geometry(b, ri[row], idx[kj[row, slot]])
+            if radius is not None:
+                seen &= dist <= radius
+            count = np.bincount(row[seen], minlength=len(ri))
+            # Settled: the cap is reached, or every column within reach was a candidate.
+            settled = (count >= cap) | (kj[:, -1] == len(idx)) | (k == len(idx))
+            rest = np.flatnonzero(~settled)
+            if len(rest):
+                found = tree.query_ball_point(self.pos[b, ri[rest]], reach)
+                sizes = np.fromiter((len(f) for f in found), dtype=np.intp, count=len(rest))
+                j = np.concatenate([np.asarray(f, dtype=np.intp) for f in found])
+                at = np.repeat(rest, sizes)
+                _, _, dist, seen = self._geometry(b, ri[at], idx[j])
+                if radius is not None:
+                    seen &= dist <= radius
+                count[rest] = np.bincount(at[seen], minlength=len(ri))[rest]
+            out[b] = np.minimum(count, cap)
+        return out
 
     def _xy(self) -> tuple[np.ndarray, np.ndarray]:
         """The agents' x and y, flat [B * N] (trial-major)."""

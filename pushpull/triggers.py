@@ -141,13 +141,12 @@ class Urged(Trigger):
                 )
 
     def __call__(self, p: Percepts) -> np.ndarray:
-        reach = self.params.range
-        # Only urging agents count: on large teams the search skips the others.
-        near = p.pairs(self.agents, slice(0, p.pos.shape[1]), reach, among=p.urging)
-        seen = near.visible & near.columns(p.urging)
-        if reach is not None:
-            seen = seen & (near.dist <= reach)
-        return near.count(seen) >= self.threshold
+        # Only whether the count reaches the threshold matters: it is counted that far.
+        cap = int(np.ceil(self.threshold.max(initial=0.0)))
+        count = p.seen_count(
+            self.agents, slice(0, p.pos.shape[1]), self.params.range, p.urging, cap
+        )
+        return count >= self.threshold
 
     def describe(self) -> str:
         thr = self.params.threshold_from or str(self.params.threshold)

@@ -169,6 +169,23 @@ class Percepts:
         index = self._sparse if self._sparse is not None else self._dense
         return index.nearest(rows, cols, radius)
 
+    def seen_count(
+        self,
+        rows: slice,
+        cols: slice | np.ndarray,
+        radius: float | None,
+        among: np.ndarray,
+        cap: int,
+    ) -> np.ndarray:
+        """[B, n] int: how many column agents with `among` (bool [B, N]) each row agent sees
+        within `radius` (None: at any distance), counted up to `cap`: min(count, cap).
+
+        The same numbers on either neighbour method; the KD-tree path looks at no more than
+        cap + 1 candidates for most rows, however crowded the world.
+        """
+        index = self._sparse if self._sparse is not None else self._dense
+        return index.seen_count(rows, cols, radius, among, max(0, int(cap)))
+
     @property
     def offset(self) -> np.ndarray:
         """[B, N, N, 2] from j to i (built on first use)."""

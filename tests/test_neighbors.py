@@ -241,3 +241,25 @@ def test_nearest_is_the_closest_seen_pair_ties_to_the_lowest_column(obstacles, r
     assert np.array_equal(offset[:, 2], np.tile([-3.0, 0.0], (3, 1)))  # the lower shill
     assert np.array_equal(best[:, 3], np.full(3, 18.0 if obstacles else 16.0))
     assert not views[1].dense_built
+
+
+@pytest.mark.parametrize("obstacles", [False, True], ids=["open", "obstacles"])
+@pytest.mark.parametrize("radius", [None, 4.0, 12.0])
+def test_seen_count_is_the_count_of_seen_pairs_up_to_the_cap(obstacles, radius):
+    world = _world(obstacles)
+    dense, sparse = _both(world, seed=4)
+    urging = dense.urging
+    d, vis = dense.dist, dense.visible
+    for rows in (world.roles["mark"], world.roles["shill"]):
+        seen = vis[:, rows] & urging[:, None, :]
+        if radius is not None:
+            seen &= d[:, rows] <= radius
+        full = seen.sum(axis=2)
+        for cap in (0, 1, 2, 3, 8, 1000):
+            want = np.minimum(full, cap)
+            for p in (dense, sparse):
+                got = p.seen_count(rows, slice(0, world.n_agents), radius, urging, cap)
+                assert np.array_equal(got, want), (rows, cap)
+        if radius == 4.0:
+            assert 0 < (full >= 3).mean() < 1, "the scene should have rows on both sides of a cap"
+    assert not sparse.dense_built
