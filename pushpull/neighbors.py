@@ -304,7 +304,7 @@ class SparsePairs(Pairs):
     def __init__(self, batch, n, m, b, i, j, ox, oy, dist, visible):
         self.batch, self.n, self.m = batch, n, m
         self.b, self.i, self.j = b, i, j
-        self.slot = b * n + i  # the (trial, row) each pair belongs to
+        self.slot = b * n + i if batch > 1 else i  # the (trial, row) each pair belongs to
         self.ox, self.oy, self.dist, self.visible = ox, oy, dist, visible
 
     def rows(self, values: np.ndarray) -> np.ndarray:
@@ -421,7 +421,7 @@ def _kdtree(points: np.ndarray) -> cKDTree:
     """A KD-tree of `points`; scipy.spatial is imported here, by the first run that needs one."""
     from scipy.spatial import cKDTree
 
-    return cKDTree(points, balanced_tree=False)
+    return cKDTree(points, balanced_tree=False, compact_nodes=False)
 
 
 class SparseIndex:
@@ -455,7 +455,8 @@ class SparseIndex:
     def _geometry(self, b: int, ai: np.ndarray, aj: np.ndarray) -> tuple:
         """Offsets from agents `aj` to agents `ai` of trial `b`, distances and line of sight."""
         x, y = self._xy()
-        ai, aj = b * self.n + ai, b * self.n + aj
+        if b:
+            ai, aj = b * self.n + ai, b * self.n + aj
         xi, yi, xj, yj = x[ai], y[ai], x[aj], y[aj]
         ox, oy = xi - xj, yi - yj
         dist = np.sqrt(ox * ox + oy * oy)
