@@ -82,5 +82,6 @@ class Simulator:
 
     def _walls(self, pos: np.ndarray) -> None:
         xmin, ymin, xmax, ymax = self.world.bounds
-        np.clip(pos[..., 0], xmin, xmax, out=pos[..., 0])
-        np.clip(pos[..., 1], ymin, ymax, out=pos[..., 1])
+        x, y = pos[..., 0], pos[..., 1]  # clipped in place (np.clip costs more at these sizes)
+        np.minimum(np.maximum(x, xmin, out=x), xmax, out=x)
+        np.minimum(np.maximum(y, ymin, out=y), ymax, out=y)

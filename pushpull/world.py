@@ -40,6 +40,7 @@ class World:
     #: Set for a batch whose trials have obstacles of their own (an experiment's conditions
     #: that differ only there, run as one batch); the obstacle_* fields are then the first's.
     trial_obstacles: Obstacles | None = None
+    _same: dict[int, Obstacles] = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def n_agents(self) -> int:
@@ -55,7 +56,12 @@ class World:
     def obstacles(self, batch: int) -> Obstacles:
         """The obstacles of each of `batch` trials (see pushpull.obstacles)."""
         if self.trial_obstacles is None:
-            return Obstacles.same(self.obstacle_centers, self.obstacle_radii, batch)
+            found = self._same.get(batch)
+            if found is None:  # (asked every step: made once per batch size)
+                found = self._same[batch] = Obstacles.same(
+                    self.obstacle_centers, self.obstacle_radii, batch
+                )
+            return found
         if self.trial_obstacles.batch != batch:
             raise ValueError(
                 f"this world's obstacles are set for {self.trial_obstacles.batch} trials, "
