@@ -250,12 +250,18 @@ class DensePairs(Pairs):
     def __init__(self, index: DenseIndex, rows: slice, cols: slice | np.ndarray):
         # No reference back to the index: the index caches these (no cycle, freed at once).
         self.batch = index.pos.shape[0]
-        self.ox = index.ox[:, rows][:, :, cols]
-        self.oy = index.oy[:, rows][:, :, cols]
-        self.dist = index.dist[:, rows][:, :, cols]
-        self.visible = index.visible[:, rows][:, :, cols]
+        ox, oy, dist = index._components()
+        visible = index.visible
+        if isinstance(cols, slice):  # one view each
+            at = (slice(None), rows, cols)
+            self.ox, self.oy, self.dist, self.visible = ox[at], oy[at], dist[at], visible[at]
+        else:
+            self.ox = ox[:, rows][:, :, cols]
+            self.oy = oy[:, rows][:, :, cols]
+            self.dist = dist[:, rows][:, :, cols]
+            self.visible = visible[:, rows][:, :, cols]
         self.n, self.m = self.dist.shape[1:]
-        self._team = (index.ox, index.oy, index.n, rows, cols)
+        self._team = (ox, oy, index.n, rows, cols)
 
     def rows(self, values: np.ndarray) -> np.ndarray:
         return values[:, :, None]
