@@ -111,9 +111,11 @@ class Percepts:
         b, n = pos.shape[:2]
         self.step = step
         self.pos = pos
-        zeros = np.zeros((b, n), dtype=np.int64)
-        self.state = zeros if state is None else state
-        self.time_in_state = zeros if time_in_state is None else time_in_state
+        if state is None or time_in_state is None:
+            zeros = np.zeros((b, n), dtype=np.int64)
+            state = zeros if state is None else state
+            time_in_state = zeros if time_in_state is None else time_in_state
+        self.state, self.time_in_state = state, time_in_state
         self.urging = np.zeros((b, n), dtype=bool) if urging is None else urging
         self.noise = np.zeros((b, n, 2)) if noise is None else noise
         self.uniform = uniform
