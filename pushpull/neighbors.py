@@ -194,6 +194,15 @@ def _first_min(slot: np.ndarray, key: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return slot[first], first
 
 
+def _ball(tree, points: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
+    """Every tree point within `reach` of each of `points`: which point, and the tree point's
+    index, grouped by point and ascending within a group."""
+    found = tree.query_ball_point(points, reach, return_sorted=True)
+    sizes = np.fromiter((len(f) for f in found), dtype=np.intp, count=len(found))
+    j = np.concatenate([np.asarray(f, dtype=np.intp) for f in found])
+    return np.repeat(np.arange(len(found)), sizes), j
+
+
 # --- the two forms of a query's answer -----------------------------------------------------------
 class Pairs:
     """The pairs a neighbour query found; see the module docstring for the contract.
@@ -583,7 +592,6 @@ class SparseIndex:
         offset = np.zeros((self.batch, n, 2))
         if n == 0 or m == 0:
             return best, offset
-        x, y = self._xy()
         reach = radius * _WIDEN
         k = min(2, m)
         slot = np.full(self.n, -1)
@@ -602,13 +610,7 @@ class SparseIndex:
                 )
             )
             row = np.flatnonzero(kj[:, 0] < m)
-            at_i, at_j = b * self.n + ri[row], b * self.n + ci[kj[row, 0]]
-            xi, yi, xj, yj = x[at_i], y[at_i], x[at_j], y[at_j]
-            ox, oy = xi - xj, yi - yj
-            dist = np.sqrt(ox * ox + oy * oy)
-            seen = at_i != at_j
-            if self._obstacles[b] and len(row):
-                _hide(seen, xi, yi, xj - xi, yj - yi, self._obstacles[b])
+            ox, oy, dist, seen = self._geometry(b, ri[row], ci[kj[row, 0]])
             # Settled: the nearest is seen and every other column is farther, even allowing
             # for rounding in the tree's distances; or the nearest is beyond the radius, and
             # with it every other column.
@@ -627,22 +629,10 @@ class SparseIndex:
     def _nearest_exact(self, b, ckey, ri, ci, rest, radius, best, offset) -> None:
         """The closest seen column within `radius` of each of the row agents `rest` of trial
         `b`, from every pair within the radius (written into `best` and `offset`)."""
-        found = self._tree(ckey, b, ci).query_ball_point(
-            self.pos[b, ri[rest]], radius * _WIDEN, return_sorted=True
-        )
-        counts = np.fromiter((len(f) for f in found), dtype=np.intp, count=len(found))
-        if not counts.sum():
+        slot, j = _ball(self._tree(ckey, b, ci), self.pos[b, ri[rest]], radius * _WIDEN)
+        if not len(j):
             return
-        j = np.concatenate([np.asarray(f, dtype=np.intp) for f in found])
-        slot = np.repeat(np.arange(len(rest)), counts)
-        x, y = self._xy()
-        at_i, at_j = b * self.n + ri[rest[slot]], b * self.n + ci[j]
-        xi, yi, xj, yj = x[at_i], y[at_i], x[at_j], y[at_j]
-        ox, oy = xi - xj, yi - yj
-        dist = np.sqrt(ox * ox + oy * oy)
-        seen = at_i != at_j
-        if self._obstacles[b]:
-            _hide(seen, xi, yi, xj - xi, yj - yi, self._obstacles[b])
+        ox, oy, dist, seen = self._geometry(b, ri[rest[slot]], ci[j])
         where, first = _first_min(slot, np.where(seen & (dist <= radius), dist, np.inf))
         hit = np.isfinite(dist[first]) & seen[first] & (dist[first] <= radius)
         where, first = rest[where[hit]], first[hit]
@@ -673,10 +663,8 @@ class SparseIndex:
             settled = (count >= cap) | (kj[:, -1] == len(idx)) | (k == len(idx))
             rest = np.flatnonzero(~settled)
             if len(rest):
-                found = tree.query_ball_point(self.pos[b, ri[rest]], reach)
-                sizes = np.fromiter((len(f) for f in found), dtype=np.intp, count=len(rest))
-                j = np.concatenate([np.asarray(f, dtype=np.intp) for f in found])
-                at = np.repeat(rest, sizes)
+                at, j = _ball(tree, self.pos[b, ri[rest]], reach)
+                at = rest[at]
                 _, _, dist, seen = self._geometry(b, ri[at], idx[j])
                 if radius is not None:
                     seen &= dist <= radius
