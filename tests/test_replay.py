@@ -595,3 +595,21 @@ def test_the_arena_takes_the_pages_width_at_its_aspect(paper, width, height, tmp
         assert blank < 0.3, blank
     finally:
         paper.call("Emulation.clearDeviceMetricsOverride", session=True)
+
+
+def test_every_state_of_every_role_can_be_lit_in_its_diagram_nested_ones_too():
+    from pushpull.replay import fsa_svgs
+    from pushpull.run import simulate
+    from pushpull.spec import load_scenario
+    from pushpull.style import default_style
+    from pushpull.traceplot import Trace
+
+    scenario = load_scenario(ROOT / "scenarios" / "gallery" / "patrol.yaml")
+    team, result = simulate(scenario, steps=5, record=True)
+    trace = Trace.from_run(team, result)
+    svgs = fsa_svgs(trace, default_style())
+    assert set(svgs) == set(trace.role_states())
+    for role, states in trace.role_states().items():
+        for s in states:
+            assert f'id="fsa-{role}-state:{s}"' in svgs[role], (role, s)
+    assert any("/" in s for s in trace.role_states()["sentry"])  # a sub-mission's state
