@@ -608,6 +608,7 @@ def load_mission(
     params: dict[str, Any] | None = None,
     given_at: Origin | None = None,
     _running: tuple[Path, ...] = (),
+    _loaded: dict | None = None,
 ) -> Mission:
     """Load and check a mission file, its sub-missions and the assemblages they use; raise
     SpecError if invalid.
@@ -650,7 +651,8 @@ def load_mission(
         triggers.append(
             parse_trigger(t.when, Origin(doc, ("transitions", i, "when")), registry, problems)
         )
-    subs = _load_subs(spec, path, doc, registry, overrides, replacing, problems, _running)
+    loaded = {} if _loaded is None else _loaded  # one load per file and params, shared
+    subs = _load_subs(spec, path, doc, registry, overrides, replacing, problems, _running, loaded)
     library = {}
     if any(st.assemblage is not None for st in spec.states.values()):
         library = load_library(
@@ -682,6 +684,10 @@ def load_mission(
     )
 
 
+MAX_NESTING = 16  # sub-missions of sub-missions ..., at most this deep
+MAX_FLAT_STATES = 10_000  # states of one mission once its sub-missions are flattened
+
+
 def _load_subs(
     spec: MissionSpec,
     path: Path,
@@ -691,6 +697,7 @@ def _load_subs(
     replacing: dict[str, Assemblage] | None,
     problems: list[Problem],
     running: tuple[Path, ...],
+    loaded: dict,
 ) -> dict[str, Mission]:
     """The sub-missions the states of `spec` run; their problems are located in their files."""
     subs: dict[str, Mission] = {}
@@ -700,6 +707,11 @@ def _load_subs(
             continue
         at = Origin(doc, ("states", name))
         file = resolved(path.parent / st.mission)
+        if len(running) >= MAX_NESTING:
+            problems.append(
+                at.problem(f"sub-missions nest more than {MAX_NESTING} deep", ("mission",))
+            )
+            continue
         if file in (*running, here):
             chain = " -> ".join(display_path(p) for p in (*running, here, file))
             problems.append(
@@ -711,16 +723,20 @@ def _load_subs(
                 at.problem(f"no mission file '{st.mission}' (looked in {file})", ("mission",))
             )
             continue
+        key = (file, repr(sorted(st.params.items())))
         try:
-            sub = load_mission(
-                file,
-                registry,
-                overrides,
-                replacing,
-                st.params,
-                Origin(doc, ("states", name, "params")),
-                (*running, here),
-            )
+            sub = loaded.get(key)
+            if sub is None:
+                sub = loaded[key] = load_mission(
+                    file,
+                    registry,
+                    overrides,
+                    replacing,
+                    st.params,
+                    Origin(doc, ("states", name, "params")),
+                    (*running, here),
+                    loaded,
+                )
         except SpecError as exc:
             problems.extend(exc.problems)
             continue
@@ -740,7 +756,21 @@ def _load_subs(
                     at.problem(f"exit '{inner}' is not {what}", ("exits", inner), key=True)
                 )
         subs[name] = sub
+        size = sum(_size(m) for m in subs.values())
+        if size > MAX_FLAT_STATES:
+            problems.append(
+                at.problem(
+                    f"the sub-missions make more than {MAX_FLAT_STATES} states once flattened",
+                    ("mission",),
+                )
+            )
+            break
     return subs
+
+
+def _size(m: Mission) -> int:
+    """The number of states `m` flattens to."""
+    return sum(_size(m.subs[s]) if s in m.subs else 1 for s in m.spec.states)
 
 
 @dataclass

@@ -245,3 +245,31 @@ def test_chance_inside_a_sub_mission_gets_its_own_numbers(write, nested):
     assert (
         np.unique([t.first_draw for t in team.triggers() for t in t.leaves() if t.draws]).size == 2
     )
+
+
+def test_sub_missions_that_multiply_beyond_a_bound_are_refused(write):
+    """Ten states each running a file of ten states each running ... is refused, not built."""
+    write("still.yaml", STILL)
+    leaf = "assemblages: [still.yaml]\ninitial: S0\nstates:\n"
+    leaf += "".join(f"  S{i}: {{assemblage: Still, final: true}}\n" for i in range(10))
+    leaf += "transitions:\n" + "".join(
+        f"  - {{from: S0, to: S{i}, when: {{after: {{steps: 1}}}}}}\n" for i in range(1, 10)
+    )
+    write(
+        "l0.yaml", leaf.replace("S0: {assemblage: Still, final: true}", "S0: {assemblage: Still}")
+    )
+    for k in range(1, 5):
+        text = "assemblages: [still.yaml]\ninitial: S0\nstates:\n"
+        text += "".join(f"  S{i}: {{mission: l{k - 1}.yaml, final: true}}\n" for i in range(10))
+        text += "transitions:\n" + "".join(
+            f"  - {{from: S0, to: S{i}, when: {{after: {{steps: 1}}}}}}\n" for i in range(1, 10)
+        )
+        write(
+            f"l{k}.yaml",
+            text.replace("S0: {mission: l", "S0: {mission: l", 1).replace(
+                f"S0: {{mission: l{k - 1}.yaml, final: true}}", f"S0: {{mission: l{k - 1}.yaml}}"
+            ),
+        )
+    top = write("top.yaml", "role: mark\n" + (write("x.yaml", "").parent / "l4.yaml").read_text())
+    with pytest.raises(SpecError, match="more than 10000 states once flattened"):
+        load_mission(top)

@@ -582,3 +582,48 @@ def test_exported_script_matches_the_target_in_process(tmp_path):
     assert np.array_equal(np.array(record["states"]), Trace.from_run(team, result).state)
     assert record["world"] == json.loads(json.dumps(Trace.from_run(team, result).world))
     assert record["violations"] == target.report()["violations"]
+
+
+def test_export_refuses_triggers_the_script_lacks_and_resolves_sub_missions(write):
+    from pushpull.errors import SpecError
+
+    lib = f"assemblages: [{ROOT / 'assemblages'}]\n"
+    shill = (ROOT / "missions/shill.yaml").read_text()
+    near = write(
+        "near.yaml",
+        lib + shill.replace("any_of:", "any_of:\n        - near: {role: mark, range: 0.3}"),
+    )
+    team = compile_team(load_scenario(SCENARIO, override={"shill": near}))
+    with pytest.raises(SpecError, match=r"implements the built-in triggers .* uses 'near'"):
+        team_data(team, 1, 10)
+    # The pusher's PushToGoal runs a sub-mission, left through its exit: the shill's
+    # role_state on PushToGoal names the state inside it, which the script knows.
+    write(
+        "push.yaml",
+        lib
+        + """
+initial: Push
+states:
+  Push: {assemblage: PushToGoal, urges: true}
+  Over: {assemblage: Hold, final: true}
+transitions:
+  - {from: Push, to: Over, when: {all_in_region: {role: mark, region: goal}}}
+""",
+    )
+    pusher = lib + (ROOT / "missions/pusher.yaml").read_text().replace(
+        "    assemblage: PushToGoal\n    urges: true",
+        "    mission: push.yaml\n    exits: {Over: Done}",
+    )
+    pusher = pusher[: pusher.index("  - from: PushToGoal")]
+    paper_shill = write("shill.yaml", lib + shill)
+    files = {"pusher": write("pusher.yaml", pusher), "shill": paper_shill}
+    team = compile_team(load_scenario(SCENARIO, override=files))
+    data = team_data(team, 1, 10)
+    shill_role = next(r for r in data["roles"] if r["name"] == "shill")
+    watch = shill_role["transitions"][0]["trigger"]["children"][0]
+    assert watch["params"]["states"] == ["PushToGoal/Push"]
+    # A transition from the state running the sub-mission is refused.
+    write("pusher.yaml", pusher + "  - {from: PushToGoal, to: Done, when: {after: {steps: 900}}}\n")
+    team = compile_team(load_scenario(SCENARIO, override=files))
+    with pytest.raises(SpecError, match="has no sub-missions; role 'pusher'"):
+        team_data(team, 1, 10)

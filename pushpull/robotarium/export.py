@@ -30,7 +30,17 @@ from pushpull.robotarium.target import (
 )
 from pushpull.run import world_info
 from pushpull.spec import Scenario
-from pushpull.triggers import BUILTIN_TRIGGERS, Combined, Trigger
+from pushpull.triggers import (
+    After,
+    AllInRegion,
+    Combined,
+    InRegion,
+    InScope,
+    RoleAbsent,
+    RoleState,
+    Trigger,
+    Urged,
+)
 
 TEMPLATES = Path(__file__).resolve().parent.parent / "templates" / "robotarium"
 DATA_FILE = "pushpull_run.json"  # what the exported script writes: declare it as a data file
@@ -43,20 +53,39 @@ def _unsupported(team: Team, what: str, name: str, role: str, known: list[str]) 
                 str(team.scenario.file),
                 0,
                 0,
-                f"the exported script implements the built-in {what}s only ({', '.join(known)}); "
-                f"role '{role}' uses '{name}'",
+                f"the exported script implements the built-in {what}s {', '.join(known)} "
+                f"only; role '{role}' uses '{name}'",
             )
         ]
     )
 
 
+#: The triggers the exported script implements (pushpull/robotarium/controller.py).
+EXPORTED_TRIGGERS = (Urged, RoleState, RoleAbsent, After, InRegion, AllInRegion)
+
+
 def _trigger_data(trig: Trigger, team: Team, role: str) -> dict[str, Any]:
     if isinstance(trig, Combined):
         return {"op": trig.op, "children": [_trigger_data(c, team, role) for c in trig.children]}
-    if type(trig) not in BUILTIN_TRIGGERS:
-        known = sorted(t.name for t in BUILTIN_TRIGGERS)
+    if isinstance(trig, InScope):
+        raise SpecError(
+            [
+                Problem(
+                    str(team.scenario.file),
+                    0,
+                    0,
+                    "the exported script has no sub-missions; role "
+                    f"'{role}' has a transition from a state running one ('{trig.describe()}')",
+                )
+            ]
+        )
+    if type(trig) not in EXPORTED_TRIGGERS:
+        known = sorted(t.name for t in EXPORTED_TRIGGERS)
         raise _unsupported(team, "trigger", trig.name, role, known)
-    return {"trigger": trig.name, "params": trig.params.model_dump()}
+    params = trig.params.model_dump()
+    if isinstance(trig, RoleState):  # a state running a sub-mission: every state inside it
+        params["states"] = [team.state_names[i].split(".", 1)[1] for i in trig.ids]
+    return {"trigger": trig.name, "params": params}
 
 
 def team_data(team: Team, seed: int, steps: int) -> dict[str, Any]:
