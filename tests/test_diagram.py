@@ -873,3 +873,16 @@ def test_a_frame_counts_states_that_are_not_its_own(root):
     d = draw(g)
     d.members[0] = ["Patrol/Go_a"]  # as if Go_b were an outsider
     assert "state Patrol/Go_b lies in the frame of patrol.yaml" in d.problems()
+
+
+def test_team_view_levels_states_across_panels_and_sizes_panels_to_content(team):
+    d = draw(team)
+    ys = {n: round(s.y, 6) for n, s in d.nodes.items()}
+    # the first states and the states one transition further are level across the roles
+    assert ys["mark.AnchoredWander"] == ys["shill.AnchoredWander"] == ys["pusher.Pause"]
+    assert ys["mark.FollowShill"] == ys["shill.GoToGoal"] == ys["pusher.PushToGoal"]
+    heights = {p.title.lines[0]: p.rect[3] - p.rect[1] for p in d.panels}
+    assert heights["mark"] < heights["pusher"]  # the pusher has one rank more
+    tops = {p.rect[3] for p in d.panels}
+    assert len(tops) == 1
+    assert d.problems() == []

@@ -225,6 +225,7 @@ class Drawing:
     #: inside each (in the same order).
     clusters: list[Panel] = field(default_factory=list)
     members: list[list[str]] = field(default_factory=list)
+    ranks: list[float] = field(default_factory=list)  # layered layout: each rank's coordinate
 
     def labels(self) -> list[tuple[str, Label]]:
         out = [

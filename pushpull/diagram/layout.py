@@ -19,6 +19,7 @@ links (dashed) from a watched state to the label of the transition that watches 
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -299,8 +300,14 @@ def _snap(ranks: list[list[_V]], tol: float = 4.0) -> None:
                             break
 
 
-def layered(g: nx.DiGraph, style: Style, direction: str = "LR") -> Drawing:
-    """A layered drawing of a mission graph, ranks running left to right (LR) or down (TB)."""
+def layered(
+    g: nx.DiGraph, style: Style, direction: str = "LR", centres: list[float] | None = None
+) -> Drawing:
+    """A layered drawing of a mission graph, ranks running left to right (LR) or down (TB).
+
+    `centres` places the ranks (at least as far apart as this graph needs): the team view
+    passes every role the same, so that states of the same rank are level across the panels.
+    """
     shapes = node_shapes(g, style)
     lr = direction == "LR"
     initial = g.graph["initial"]
@@ -422,6 +429,8 @@ def layered(g: nx.DiGraph, style: Style, direction: str = "LR") -> Drawing:
         )
         gap = max(RANKSEP, 0.3 * bend)
         centre[i] = centre[i - 1] + width[i - 1] / 2 + gap + width[i] / 2
+    if centres is not None:
+        centre = [centres[i] if i < len(centres) else centre[i] for i in range(nranks)]
 
     for n, s in shapes.items():
         v = verts[n]
@@ -514,7 +523,7 @@ def layered(g: nx.DiGraph, style: Style, direction: str = "LR") -> Drawing:
         place_beyond(lab, s, segs, loop_angle)
         edges.append(EdgeShape(n, n, segs, lab, loop=True))
     edges.append(initial_edge(shapes[initial], 180.0 if lr else 90.0))
-    d = Drawing(shapes, edges, style)
+    d = Drawing(shapes, edges, style, ranks=centre)
     for k, c in enumerate(chains):
         e = edges[k]
         e.segs = route(c, k, smooth=True)
@@ -692,7 +701,7 @@ def team(g: nx.DiGraph, style: Style, layout: str = "layered", direction: str = 
     layout), and a dashed link from each watched state to the transition that watches it."""
     func = LAYOUT_FUNCS[layout]
     stacked = layout == "layered" and direction == "LR"
-    drawings: list[tuple[str, Drawing]] = []
+    drawings: list[tuple[str, nx.DiGraph]] = []
     for role in g.graph["roles"]:
         # built in the team graph's order (a subgraph view would iterate a set)
         sub = nx.DiGraph(kind="mission", role=role, initial=g.graph["initial"][role])
@@ -702,11 +711,25 @@ def team(g: nx.DiGraph, style: Style, layout: str = "layered", direction: str = 
             for u, v, data in g.edges(data=True)
             if data["kind"] in ("transition", "enter") and u in sub and v in sub
         )
-        part = func(sub, style, direction)
-        from pushpull.diagram.frames import add_frames  # frames use this module's labels
+        drawings.append((role, sub))
+    if layout == "layered" and not stacked:
+        # Level the ranks across the panels: each gap as wide as the widest role needs it.
+        gaps: list[float] = []
+        for _, sub in drawings:
+            at = layered(sub, style, direction).ranks
+            for i, (a, b) in enumerate(itertools.pairwise(at)):
+                if i < len(gaps):
+                    gaps[i] = max(gaps[i], b - a)
+                else:
+                    gaps.append(b - a)
+        centres = [0.0, *itertools.accumulate(gaps)]
+        parts = [(role, layered(sub, style, direction, centres)) for role, sub in drawings]
+    else:
+        parts = [(role, func(sub, style, direction)) for role, sub in drawings]
+    from pushpull.diagram.frames import add_frames  # frames use this module's labels
 
+    for (_, sub), (_, part) in zip(drawings, parts, strict=True):
         add_frames(part, g, list(sub.nodes))  # inside the panel, which is sized to hold them
-        drawings.append((role, part))
     nodes: dict[str, NodeShape] = {}
     edges: list[EdgeShape] = []
     panels: list[Panel] = []
@@ -714,22 +737,21 @@ def team(g: nx.DiGraph, style: Style, layout: str = "layered", direction: str = 
     members: list[list[str]] = []
     cursor = 0.0
     frames = []
-    for role, d in drawings:
+    for role, d in parts:
         head = make_label([role], style, style.size, "bold")
         x0, y0, x1, y1 = d.bounds()
         w = max(x1 - x0, head.w) + 2 * PANEL_PAD
         hgt = (y1 - y0) + 2 * PANEL_PAD + head.h + 2
         frames.append((role, d, head, x0, y0, x1, y1, w, hgt))
-    tallest = max(f[8] for f in frames)
     widest = max(f[7] for f in frames)
     for _, d, head, x0, _, x1, y1, w, hgt in frames:
         if stacked:
             fx0, fy1 = -widest / 2, -cursor
             fx1, fy0 = widest / 2, -cursor - hgt
             cursor += hgt + PANEL_GAP
-        else:
+        else:  # each panel as tall as its own content, the tops in line
             fx0, fy1 = cursor, 0.0
-            fx1, fy0 = cursor + w, -tallest
+            fx1, fy0 = cursor + w, -hgt
             cursor += w + PANEL_GAP
         # content: centred across the panel, just under the heading
         cx = (fx0 + fx1) / 2 - (x0 + x1) / 2
