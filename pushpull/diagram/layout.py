@@ -737,9 +737,13 @@ def team(g: nx.DiGraph, style: Style, layout: str = "layered", direction: str = 
     members: list[list[str]] = []
     cursor = 0.0
     frames = []
+    # Side by side, the ranks start at one height in every panel: under the tallest top.
+    top = max(d.bounds()[3] for _, d in parts)
     for role, d in parts:
         head = make_label([role], style, style.size, "bold")
         x0, y0, x1, y1 = d.bounds()
+        if not stacked:
+            y1 = top
         w = max(x1 - x0, head.w) + 2 * PANEL_PAD
         hgt = (y1 - y0) + 2 * PANEL_PAD + head.h + 2
         frames.append((role, d, head, x0, y0, x1, y1, w, hgt))
