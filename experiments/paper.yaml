@@ -35,7 +35,7 @@ factors:
 # values its scan leaves ambiguous ([?] in MODEL.md) are, around the likely reading. `start` is
 # the value shipped, where the search begins.
 calibration:
-  train_seeds: [101]
+  train_seeds: [101, 3]
   test_seeds: [7, 11]
   trials: 8
   evaluations: 60
@@ -61,6 +61,12 @@ calibration:
       range: [1, 12]
       integer: true
       why: the noise persistence is not printed (CfgEdit proposes 10)
+    - name: shill_persistence
+      set: assemblages.GoToGoal.behaviors.Wander.params.persistence
+      start: 1
+      range: [1, 12]
+      integer: true
+      why: the noise persistence of the shill heading for the goal is not printed either
     - name: mark_obstacle_gain
       set: assemblages.FollowShill.behaviors.AvoidObstacle.gain
       start: 1.0

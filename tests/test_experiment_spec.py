@@ -295,3 +295,46 @@ def test_a_file_read_again_is_the_same_data_and_not_shared(write):
     assert two.where(("a", "b", 1)) == (1, 12)
     f.write_text("a: {b: [5]}\n")  # a changed file is parsed again
     assert load_file(f).data == {"a": {"b": [5]}}
+
+
+# Appendix II values the scan leaves ambiguous ([?] in MODEL.md): the only printed values that
+# the paper experiment may open for calibration.
+_AMBIGUOUS = {
+    "assemblages.FollowShill.behaviors.AvoidObstacle.gain",
+    "assemblages.FollowShill.behaviors.Repel(pusher).gain",
+    "assemblages.GoToGoal.behaviors.AvoidObstacle.params.sphere",
+    "assemblages.GoToGoal.behaviors.AvoidObstacle.params.margin",
+}
+# Behaviour parameters Appendix II prints (every gain is printed, or 1 by "all gains not listed").
+_PRINTED_PARAMS = {"sphere", "margin", "radius", "distance", "view", "goal", "anchors"}
+
+
+def test_the_paper_opens_no_printed_value_and_starts_at_the_shipped_one(root, tmp_path):
+    """Calibration opens only what Appendix II leaves open, and `start` is what ships."""
+    from pushpull.experiment.calibrate import candidate_yaml
+
+    exp = load_experiment(root / "experiments/paper.yaml")
+    cal = exp.spec.calibration
+    assert not set(cal.train_seeds) & set(cal.test_seeds)
+    for prm in cal.parameters:
+        for path in prm.paths:
+            parts = path.split(".")
+            if parts[0] != "assemblages" or path in _AMBIGUOUS:
+                continue
+            printed = parts[4] == "gain" or (parts[4] == "params" and parts[5] in _PRINTED_PARAMS)
+            assert not printed, f"{prm.name} opens {path}, which Appendix II prints"
+    starts = {p.name: p.start for p in cal.parameters}
+    assert None not in starts.values()
+    f = tmp_path / "start.yaml"
+    f.write_text(candidate_yaml(exp, starts, tmp_path, None), "utf-8")
+    at_start = load_experiment(f)
+    for cond in (exp.conditions[i] for i in (6, 12)):  # 4 marks, small and large, 1P2S
+        shipped, _ = exp.load(cond)
+        started, _ = at_start.load(at_start.conditions[cond.index])
+        assert started.spec == shipped.spec
+        for role, mission in shipped.missions.items():
+            for name, asm in mission.assemblages.items():
+                terms = started.missions[role].assemblages[name].terms
+                assert [(t.use.behavior, t.use.gain, t.params) for t in terms] == [
+                    (t.use.behavior, t.use.gain, t.params) for t in asm.terms
+                ], (role, name)
