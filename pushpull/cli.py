@@ -7,7 +7,14 @@ import json
 import sys
 from pathlib import Path
 
-from pushpull.cliargs import Parser, number_list, print_problems, robot_list, whole_number
+from pushpull.cliargs import (
+    Parser,
+    add_force,
+    number_list,
+    print_problems,
+    robot_list,
+    whole_number,
+)
 from pushpull.errors import SpecError
 
 
@@ -58,14 +65,30 @@ def _format_summary(s: dict) -> str:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from pushpull.output import check_run_folder, write_run
+    from pushpull.output import check_new_files, check_run_folder, write_run
     from pushpull.run import scenario_with_mission, simulate, summarize
 
     scenario = scenario_with_mission(
         Path(args.mission), Path(args.scenario) if args.scenario else None
     )
+    if args.show and args.target != "robotarium":
+        print(
+            "pushpull: error: --show shows the Robotarium's figure: add --target robotarium",
+            file=sys.stderr,
+        )
+        return 2
+    from pushpull.animate import check_options
+    from pushpull.progress import Progress
+
+    # Fail before the run, not after it, when the results cannot be written.
+    style = check_options(args.animate, args.style, args.fps) if args.animate else None
+    if args.record is not None:
+        from pushpull.mcapfile import check_mcap_path
+
+        check_mcap_path(args.record)
+    check_new_files([args.animate] if args.animate else [], args.force, "--animate")
+    check_new_files([args.record] if args.record else [], args.force, "--record")
     if args.out is not None:
-        # Fail before the run, not after it, when the results cannot be written.
         check_run_folder(Path(args.out), args.force)
         try:
             Path(args.out).mkdir(parents=True, exist_ok=True)
@@ -75,12 +98,6 @@ def cmd_run(args: argparse.Namespace) -> int:
             )
             return 2
     team = target = None
-    if args.show and args.target != "robotarium":
-        print(
-            "pushpull: error: --show shows the Robotarium's figure: add --target robotarium",
-            file=sys.stderr,
-        )
-        return 2
     if args.target == "robotarium":
         from pushpull.robotarium import RpsMissing, robotarium_target
 
@@ -89,14 +106,6 @@ def cmd_run(args: argparse.Namespace) -> int:
         except RpsMissing as exc:
             print(f"pushpull: error: {exc}", file=sys.stderr)
             return 2
-    from pushpull.animate import check_options
-    from pushpull.progress import Progress
-
-    style = check_options(args.animate, args.style, args.fps) if args.animate else None
-    if args.record is not None:
-        from pushpull.mcapfile import check_mcap_path
-
-        check_mcap_path(args.record)
     record = args.out is not None or args.animate is not None or args.record is not None
     kept = (
         args.out is not None
@@ -207,10 +216,12 @@ def _vectors_to_record(args: argparse.Namespace, scenario, record: bool):
 
 
 def cmd_trace_plot(args: argparse.Namespace) -> int:
+    from pushpull.output import check_new_files
     from pushpull.style import load_style
     from pushpull.traceplot import Trace, check_figure_path, write_plot
 
     check_figure_path(args.output)
+    check_new_files([args.output], args.force, "--output")
     if args.steps is not None and args.vectors is None:
         print("pushpull: error: --steps chooses the steps of --vectors ROBOT", file=sys.stderr)
         return 2
@@ -228,9 +239,11 @@ def cmd_trace_plot(args: argparse.Namespace) -> int:
 
 def cmd_trace_animate(args: argparse.Namespace) -> int:
     from pushpull.animate import check_options
+    from pushpull.output import check_new_files
     from pushpull.traceplot import Trace
 
     style = check_options(args.output, args.style, args.fps)
+    check_new_files([args.output], args.force, "--output")
     frames = _animate(Trace.load(args.trace), args.output, args, style)
     print(f"wrote {args.output} ({frames} frames)")
     return 0
@@ -328,7 +341,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     run.add_argument("--out", help="folder for summary.json, trace.csv and trajectories.png")
-    run.add_argument("--force", action="store_true", help="replace an earlier run's files in --out")
+    run.add_argument(
+        "--force",
+        action="store_true",
+        help="replace the files an earlier run left: in --out, and --animate's and --record's",
+    )
     run.add_argument(
         "--target",
         choices=["sim", "robotarium"],
@@ -398,11 +415,13 @@ def build_parser() -> argparse.ArgumentParser:
     tplot.add_argument(
         "--steps", type=number_list, help="with --vectors: the steps to draw, like 100,400 (1 to 6)"
     )
+    add_force(tplot, "the figure")
     tplot.set_defaults(func=cmd_trace_plot)
     tanim = tsub.add_parser("animate", help="animate a recorded run: GIF, MP4 or replay page")
     tanim.add_argument("trace", help=where)
     tanim.add_argument("-o", "--output", required=True, help="FILE.gif, .mp4 or .html")
     _watch_options(tanim)
+    add_force(tanim, "the animation")
     tanim.set_defaults(func=cmd_trace_animate)
 
     from pushpull.tracecompare import add_parser as add_trace_compare

@@ -36,6 +36,11 @@ class Parser(argparse.ArgumentParser):
         super().error(clip(message, 500))
 
 
+def add_force(p: argparse.ArgumentParser, what: str) -> None:
+    """The `--force` of a command that writes `what`: without it an existing file is kept."""
+    p.add_argument("--force", action="store_true", help=f"replace {what} if it exists")
+
+
 def whole_number(minimum: int):
     """An argparse type: a whole number written in digits, at least `minimum`."""
 

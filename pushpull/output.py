@@ -8,11 +8,13 @@ import json
 import os
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from pushpull.compile import Team
 from pushpull.errors import Problem, SpecError
-from pushpull.runtime import RunResult
+
+if TYPE_CHECKING:  # the commands that only check their outputs need neither
+    from pushpull.compile import Team
+    from pushpull.runtime import RunResult
 
 
 def format_from_suffix(path: str | Path, formats, what: str) -> str:
@@ -63,6 +65,24 @@ def write_atomic(path: Path, data: bytes) -> None:
         if tmp is not None:
             Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def check_new_files(paths: list[str | Path], force: bool, flag: str) -> None:
+    """Refuse, before any work, to replace files that exist unless `force`: nothing is
+    replaced silently. `flag` names the option that gave the paths, for the message."""
+    found = [Path(p) for p in paths if os.path.lexists(p) and not Path(p).is_dir()]
+    if found and not force:
+        raise SpecError(
+            [
+                Problem(
+                    str(p),
+                    0,
+                    0,
+                    f"exists; give another {flag}, or add --force to replace it",
+                )
+                for p in found
+            ]
+        )
 
 
 def trace_csv(team: Team, result: RunResult, trial: int = 0) -> bytes:
@@ -162,6 +182,7 @@ def write_run(out: Path, summary: dict[str, Any], team: Team, result: RunResult)
 
 __all__ = [
     "RUN_FILES",
+    "check_new_files",
     "check_run_folder",
     "format_from_suffix",
     "trace_csv",

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from pushpull.cliargs import add_force
 from pushpull.errors import Problem, SpecError
 
 if TYPE_CHECKING:  # numpy and the trace reader load when a comparison runs, not with the CLI
@@ -359,9 +360,12 @@ def plot_comparison(c: dict[str, Any], sim: Run, run: Run, out: Path) -> None:
 
 def cmd_trace_compare(args: argparse.Namespace) -> int:
     """Print (and plot) how two runs differ."""
+    from pushpull.output import check_new_files
+
     out = Path(args.output)
     if out.suffix.lower() not in (".png", ".svg", ".pdf"):
         raise SpecError([Problem(str(out), 0, 0, "the figure must end in .png, .svg or .pdf")])
+    check_new_files([out], args.force, "--output")
     sim, run = load_run(args.sim), load_run(args.run)
     c = compare(sim, run)
     if args.json:
@@ -393,4 +397,5 @@ def add_parser(tsub) -> None:
         help="the figure (.png, .svg, .pdf; default compare.png)",
     )
     p.add_argument("--json", action="store_true", help="print the comparison as JSON")
+    add_force(p, "the figure")
     p.set_defaults(func=cmd_trace_compare)

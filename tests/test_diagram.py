@@ -819,7 +819,7 @@ def test_diagram_colors_option(tmp_path, capsys, root):
     style = tmp_path / "style.yaml"
     style.write_text('roles: {mark: "#ff0000"}\n')
     args = ["scenario", "diagram", str(root / "scenarios/default.yaml"), "-o", str(out)]
-    assert main([*args, "--colors", "--style", str(style)]) == 0
+    assert main([*args, "--colors", "--style", str(style), "--force"]) == 0
     assert _fill_of(_by_id(out.read_bytes())["state:mark.FollowShill"]) == "#ff0000"
     assert main([*args, "--style", str(style)]) == 2
     assert "add --colors" in capsys.readouterr().err

@@ -194,7 +194,7 @@ def test_a_file_that_is_not_a_recording_is_a_located_error(tmp_path, capsys):
     assert str(bad) in err and "MCAP" in err and "Traceback" not in err
 
 
-def test_experiment_records_the_first_trials_of_each_condition(tmp_path, write):
+def test_experiment_records_the_first_trials_of_each_condition(tmp_path, write, capsys):
     exp = write(
         "exp.yaml",
         f"""
@@ -243,3 +243,17 @@ def test_experiment_records_the_first_trials_of_each_condition(tmp_path, write):
             got = _read(out / "recordings" / f"condition-{c}-trial-{t}.mcap")
             # The recording is the trial the table reports: same seed, same steps.
             assert got["counts"]["/robots"] == steps_run[(c, t)] + 1
+    # Run again: the trials are done and the recordings there are kept, not written again.
+    before = {p.name: p.stat().st_mtime_ns for p in (out / "recordings").iterdir()}
+    (out / "recordings" / "condition-1-trial-1.mcap").unlink()
+    argv = ["experiment", "run", str(exp), "--out", str(out), "--workers", "1", "-q"]
+    capsys.readouterr()
+    assert main([*argv, "--record-trials", "2"]) == 0
+    said = capsys.readouterr().out
+    assert "wrote 1 recording in" in said and "kept 3 already there" in said
+    after = {p.name: p.stat().st_mtime_ns for p in (out / "recordings").iterdir()}
+    assert set(after) == set(before)
+    assert all(after[n] == before[n] for n in after if n != "condition-1-trial-1.mcap")
+    assert _read(out / "recordings/condition-1-trial-1.mcap")["counts"]["/robots"] == (
+        steps_run[(1, 1)] + 1
+    )

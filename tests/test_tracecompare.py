@@ -67,7 +67,7 @@ def test_a_robot_file_is_compared_step_by_step(run_dir, tmp_path, capsys):
     assert main(["trace", "compare", str(run_dir), str(robot), "-o", fig]) == 0
     text = capsys.readouterr().out
     assert "robot  2 mark" in text and "verdict run: No errors or warnings" in text
-    assert main(["trace", "compare", str(run_dir), str(robot), "-o", fig, "--json"]) == 0
+    assert main(["trace", "compare", str(run_dir), str(robot), "-o", fig, "--json", "--force"]) == 0
     c = json.loads(capsys.readouterr().out)
     e = c["position_error"]
     assert e[2]["max"] == pytest.approx(0.05, abs=1e-6) and e[2]["max_step"] >= 100

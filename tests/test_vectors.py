@@ -218,6 +218,7 @@ def test_trace_plot_vectors_draws_a_following_marks_terms(tmp_path, capsys):
                 f"{follow},3",
                 "-o",
                 str(out),
+                "--force",
             ]
         )
         == 0

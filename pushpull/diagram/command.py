@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from pushpull.cliargs import add_force
 from pushpull.diagram.options import DIRECTIONS, FORMATS, LAYOUTS, SHAPES, Options, format_of
 
 
@@ -53,6 +54,7 @@ def add_arguments(p: argparse.ArgumentParser, kind: str) -> None:
         "Times-like face shipped with matplotlib); TikZ uses the document's font (DejaVu Sans)",
     )
     p.add_argument("--dpi", type=int, default=300, help="resolution of PNG output (300)")
+    add_force(p, "the figure")
     if kind == "mission":
         p.add_argument(
             "--scenario",
@@ -65,6 +67,7 @@ def run(args: argparse.Namespace) -> int:
     """Draw the mission or scenario named by `args`; SpecError propagates (exit 2 in the CLI)."""
     from pushpull.diagram.api import write_diagram
     from pushpull.diagram.graph import mission_graph, team_graph
+    from pushpull.output import check_new_files
     from pushpull.spec import load_mission, load_scenario
 
     out = Path(args.out)
@@ -81,6 +84,7 @@ def run(args: argparse.Namespace) -> int:
         return _fail(problem)
     if args.style and not args.colors:
         return _fail("--style sets the colours of --colors: add --colors")
+    check_new_files([out], args.force, "--out")
     from pushpull.style import load_style
 
     look = load_style(args.style) if args.colors else None

@@ -8,7 +8,7 @@ import signal
 import sys
 from pathlib import Path
 
-from pushpull.cliargs import print_problems, whole_number
+from pushpull.cliargs import add_force, print_problems, whole_number
 from pushpull.errors import SpecError
 
 
@@ -103,8 +103,11 @@ def _record_trials(plan, out: Path, args: argparse.Namespace) -> int:
         return 0
     from pushpull.experiment.recordings import record_trials
 
-    written = record_trials(plan, out / "recordings", args.record_trials, quiet=args.quiet)
-    print(f"wrote {len(written)} recordings in {out / 'recordings'} (MCAP, for Foxglove)")
+    folder = out / "recordings"
+    written, kept = record_trials(plan, folder, args.record_trials, quiet=args.quiet)
+    also = f"; kept {len(kept)} already there" if kept else ""
+    plural = "" if len(written) == 1 else "s"
+    print(f"wrote {len(written)} recording{plural} in {folder} (MCAP, for Foxglove){also}")
     return 0
 
 
@@ -120,7 +123,9 @@ def _verdict_line(v) -> str:
 def cmd_report(args: argparse.Namespace) -> int:
     from pushpull.experiment.report import write_report
     from pushpull.experiment.store import StoreError
+    from pushpull.output import check_new_files
 
+    check_new_files([Path(args.output) / "report.md"], args.force, "--output")
     try:
         outcome = write_report([Path(f) for f in args.folders], Path(args.output))
     except StoreError as exc:
@@ -253,6 +258,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="results folder; more folders (the same experiment, other seeds) are checked too",
     )
     rep.add_argument("-o", "--output", required=True, help="folder for report.md and figures")
+    add_force(rep, "an earlier report in --output")
     rep.set_defaults(func=cmd_report)
 
     cal = esub.add_parser(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import matplotlib as mpl
@@ -11,6 +12,7 @@ from matplotlib.figure import Figure
 from pushpull.experiment import stats
 from pushpull.experiment.analysis import OBSTACLES, TEAMS_WITH_SHILLS, Analysis, Run
 from pushpull.experiment.published import Published
+from pushpull.output import write_atomic
 
 TEAMS = (*TEAMS_WITH_SHILLS, "1P")
 FORMATS = ("png", "svg")
@@ -32,7 +34,9 @@ def _save(fig: Figure, folder: Path, stem: str) -> list[Path]:
         for ext in FORMATS:
             path = folder / f"{stem}.{ext}"
             meta = {"Date": None} if ext == "svg" else {}
-            fig.savefig(path, dpi=120, bbox_inches="tight", metadata=meta)
+            buf = io.BytesIO()
+            fig.savefig(buf, format=ext, dpi=120, bbox_inches="tight", metadata=meta)
+            write_atomic(path, buf.getvalue())
             out.append(path)
     return out
 

@@ -2,7 +2,9 @@
 
 A trial's numbers depend only on its condition's seed and its index, not on the batch it runs
 in (pushpull/seeding.py), so recording runs those trials again, one condition at a time, with
-every step kept; the recording is the trial trials.csv reports.
+every step kept; the recording is the trial trials.csv reports. The results folder holds one
+experiment (its run.json says which), so a recording already there is that trial's: it is
+kept, never written again, and a run stopped while recording finishes the rest when run again.
 """
 
 from __future__ import annotations
@@ -21,15 +23,25 @@ def recording_name(condition: int, trial: int) -> str:
     return f"condition-{condition}-trial-{trial}.mcap"
 
 
-def record_trials(plan, folder: Path, k: int, quiet: bool = False) -> list[Path]:
-    """Write `folder`/condition-C-trial-T.mcap for the first `k` trials of every condition."""
+def record_trials(plan, folder: Path, k: int, quiet: bool = False) -> tuple[list[Path], list[Path]]:
+    """Write `folder`/condition-C-trial-T.mcap for the first `k` trials of every condition
+    that has none yet; the recordings written, and those kept."""
     exp = plan.experiment
-    trials = list(range(min(k, plan.trials)))
     folder.mkdir(parents=True, exist_ok=True)
     style = default_style()
-    written = []
+    written, kept = [], []
     with Progress(len(exp.conditions), "recording", unit="conditions", quiet=quiet) as progress:
         for cond, seed in zip(exp.conditions, plan.seeds, strict=True):
+            trials = []
+            for trial in range(min(k, plan.trials)):
+                path = folder / recording_name(cond.index, trial)
+                if path.exists():
+                    kept.append(path)
+                else:
+                    trials.append(trial)
+            if not trials:
+                progress.update()
+                continue
             scenario, _ = exp.load(cond)
             n = sum(rs.count for rs in scenario.spec.team.values())
             team, result = simulate(
@@ -45,4 +57,4 @@ def record_trials(plan, folder: Path, k: int, quiet: bool = False) -> list[Path]
                 write_mcap(Trace.from_run(team, result, b), path, style)
                 written.append(path)
             progress.update()
-    return written
+    return written, kept

@@ -6,10 +6,13 @@ import argparse
 import sys
 from pathlib import Path
 
+from pushpull.cliargs import add_force
+
 
 def cmd_export(args: argparse.Namespace) -> int:
     """Write main.py and README.md for the Robotarium into args.out."""
-    from pushpull.robotarium.export import export
+    from pushpull.output import check_new_files
+    from pushpull.robotarium.export import EXPORT_FILES, export
     from pushpull.spec import load_scenario
 
     for flag, value in (("--seed", args.seed), ("--steps", args.steps)):
@@ -21,6 +24,7 @@ def cmd_export(args: argparse.Namespace) -> int:
     if out.exists() and not out.is_dir():
         print(f"pushpull: error: {out} exists and is not a folder", file=sys.stderr)
         return 2
+    check_new_files([out / name for name in EXPORT_FILES], args.force, "--out")
     written = export(load_scenario(args.scenario), out, seed=args.seed, steps=args.steps)
     for path in written:
         print(f"wrote {path}")
@@ -43,4 +47,5 @@ def add_parser(sub) -> None:
     exp.add_argument("-o", "--out", required=True, help="folder to write main.py and README.md in")
     exp.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
     exp.add_argument("--steps", type=int, help="iteration limit (default: the scenario's steps)")
+    add_force(exp, "an earlier export's main.py and README.md in --out")
     exp.set_defaults(func=cmd_export)

@@ -44,6 +44,8 @@ from pushpull.triggers import (
 
 TEMPLATES = Path(__file__).resolve().parent.parent / "templates" / "robotarium"
 DATA_FILE = "pushpull_run.json"  # what the exported script writes: declare it as a data file
+#: The files an export writes into its folder.
+EXPORT_FILES = ("main.py", "README.md")
 
 
 def _unsupported(team: Team, what: str, name: str, role: str, known: list[str]) -> SpecError:
@@ -213,9 +215,10 @@ def render(scenario: Scenario, seed: int | None = None, steps: int | None = None
         "controller_source": module_body(controller),
         "drive_source": module_body(drive),
     }
+    main, readme = EXPORT_FILES
     return {
-        "main.py": env.get_template("main.py.j2").render(**context),
-        "README.md": env.get_template("README.md.j2").render(**context),
+        main: env.get_template("main.py.j2").render(**context),
+        readme: env.get_template("README.md.j2").render(**context),
     }
 
 
