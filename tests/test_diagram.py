@@ -886,3 +886,101 @@ def test_team_view_levels_states_across_panels_and_sizes_panels_to_content(team)
     tops = {p.rect[3] for p in d.panels}
     assert len(tops) == 1
     assert d.problems() == []
+
+
+TWO_DEEP = {
+    "still.yaml": "assemblage: Still\nbehaviors: []\n",
+    "outer.yaml": """
+        role: mark
+        initial: Start
+        assemblages: [still.yaml]
+        states:
+          Start: {assemblage: Still}
+          Mid: {mission: mid.yaml, exits: {Quit: Finish}}
+          Finish: {assemblage: Still, final: true}
+        transitions:
+          - {from: Start, to: Mid, when: {after: {steps: 2}}}
+          - {from: Mid, to: Start, when: {after: {steps: 50}}}
+        """,
+    "mid.yaml": """
+        assemblages: [still.yaml]
+        initial: A
+        states:
+          A: {assemblage: Still}
+          Deep: {mission: inner.yaml, exits: {Back: A}}
+          Quit: {assemblage: Still, final: true}
+        transitions:
+          - {from: A, to: Deep, when: {after: {steps: 3}}}
+          - {from: A, to: Quit, when: {after: {steps: 9}}}
+        """,
+    "inner.yaml": """
+        assemblages: [still.yaml]
+        initial: X
+        states:
+          X: {assemblage: Still}
+          Y: {assemblage: Still}
+          Back: {assemblage: Still, final: true}
+        transitions:
+          - {from: X, to: Y, when: {after: {steps: 1}}}
+          - {from: Y, to: Back, when: {after: {steps: 4}}}
+        """,
+}
+
+
+def _mermaid_blocks(text: str) -> tuple[dict[str, str], list[tuple[str, str, str]]]:
+    """Where Mermaid puts each state (its composite block, "" at the top) and every transition
+    with the block it is written in, read from the text as Mermaid's parser reads it: a state
+    belongs to the last composite block that names it."""
+    parent: dict[str, str] = {}
+    edges = []
+    stack = [""]
+    for line in text.splitlines():
+        s = line.strip()
+        if m := re.fullmatch(r'state "[^"]*" as (\w+) \{', s):
+            parent[m.group(1)] = stack[-1]
+            stack.append(m.group(1))
+        elif s == "}":
+            stack.pop()
+        elif m := re.fullmatch(r"(\S+) --> (\S+)(?: : .*)?", s):
+            edges.append((m.group(1), m.group(2), stack[-1]))
+            for x in m.groups():
+                if x != "[*]" and stack[-1]:
+                    parent[x] = stack[-1]
+                elif x != "[*]":  # a mention at the top level moves no state
+                    parent.setdefault(x, "")
+        elif m := re.fullmatch(r'state "[^"]*" as (\w+)', s):
+            parent[m.group(1)] = stack[-1]
+    assert stack == [""], "unbalanced blocks"
+    return parent, edges
+
+
+def test_mermaid_draws_sub_missions_as_composite_states(write, root):
+    for name, text in TWO_DEEP.items():
+        p = write(name, text)
+    g = mission_graph(load_mission(p.parent / "outer.yaml"))
+    text = diagram_bytes(g, "mmd", Options())[0].decode()
+    parent, edges = _mermaid_blocks(text)
+    assert 'state "Mid · mid.yaml" as Mid {' in text
+    assert 'state "Deep · inner.yaml" as Mid_Deep {' in text
+    assert parent["Mid"] == "" and parent["Mid_A"] == "Mid" and parent["Mid_Deep"] == "Mid"
+    assert parent["Mid_Deep_X"] == parent["Mid_Deep_Y"] == "Mid_Deep"
+    assert parent["Start"] == parent["Finish"] == ""
+    # each block is entered at the sub-mission's initial state, not by an arrow from outside
+    assert ("[*]", "Mid_A", "Mid") in edges and ("[*]", "Mid_Deep_X", "Mid_Deep") in edges
+    assert not {("Mid", "Mid_A"), ("Mid_Deep", "Mid_Deep_X")} & {e[:2] for e in edges}
+    # transitions of the state itself leave the composite; exits cross out of their blocks
+    assert ("Mid", "Start", "") in edges and ("Mid_A", "Mid_Deep", "Mid") in edges
+    assert ("Mid_Deep_X", "Mid_Deep_Y", "Mid_Deep") in edges
+    assert ("Mid_Deep_Y", "Mid_A", "") in edges and ("Mid_A", "Finish", "") in edges
+    # every state shown, and each transition once
+    assert {u for u, v, _ in edges} | {v for _, v, _ in edges} >= {
+        re.sub(r"\W", "_", n) for n in g.nodes
+    }
+    drawn = [(u, v) for u, v, d in g.edges(data=True) if d["kind"] == "transition"]
+    assert len([e for e in edges if "[*]" not in e[:2]]) == len(drawn)
+    team = team_graph(load_scenario(root / "scenarios/gallery/patrol.yaml"))
+    parent, edges = _mermaid_blocks(diagram_bytes(team, "mmd", Options())[0].decode())
+    assert parent["sentry_Patrol"] == "role_sentry"
+    assert parent["sentry_Patrol_Go_a"] == parent["sentry_Patrol_Go_b"] == "sentry_Patrol"
+    assert parent["sentry_Guard"] == "role_sentry"
+    assert ("sentry_Patrol_Go_b", "sentry_Guard", "") in edges

@@ -200,8 +200,12 @@ def _role_id(role: str) -> str:
 def to_mermaid(g: nx.DiGraph, style: Style, direction: str, title: str | None) -> str:
     """Mermaid stateDiagram-v2 text of a mission or team graph (renders in GitHub Markdown).
 
-    Mermaid cannot draw a transition between states of two composite states, so in a team view
-    each cross-role link is written as a note on the watching role."""
+    A role of a team view, and a state that runs a sub-mission, is a composite state holding
+    its states. Mermaid puts a state in the last composite block that names it, so a
+    transition between states of different blocks (out of a sub-mission) is written at the top
+    level, outside every block. Mermaid cannot draw an arrow into a composite state's inside
+    from another's, so in a team view each cross-role link is written as a note on the
+    watching role."""
     ids: dict[str, str] = {}
     for n in g.nodes:
         base = re.sub(r"\W", "_", n.replace(".", "_"))
@@ -210,39 +214,64 @@ def to_mermaid(g: nx.DiGraph, style: Style, direction: str, title: str | None) -
         while base in ids.values():
             base += "_"
         ids[n] = base
-    clusters = []
+    blocks = []
+    crossing = []  # transitions between two blocks, written at the top level
     for role, nodes in role_groups(g):
-        entries = []
+        prefix = "" if role is None else f"{role}."
+        scope = {n: prefix + g.nodes[n].get("cluster", "") for n in nodes}
+        top = {
+            "title": mermaid_text(role or ""),
+            "id": _role_id(role) if role else "",
+            "frame": role is not None,
+            "initial": ids[_initial(g, role)],
+            "entries": [],
+            "edges": [],
+            "finals": [],
+        }
+        block = {prefix: top}  # a scope (the running state's node, or the role) -> its block
         for n in nodes:
             data = g.nodes[n]
+            inner = block[scope[n]]
+            if data.get("runs"):
+                sub = {
+                    "title": mermaid_text(f"{data['state']} · {data['runs']}"),
+                    "id": ids[n],
+                    "frame": True,
+                    "initial": None,
+                    "entries": [],
+                    "edges": [],
+                    "finals": [],
+                }
+                block[n] = sub
+                inner["entries"].append({"block": sub})
+                continue
             lines = node_lines(data, style)[1:]
-            entries.append(
+            inner["entries"].append(
                 {
+                    "block": None,
                     "id": ids[n],
                     "name": mermaid_text(data["state"]),
                     # without a declaration, a description line would replace the name
                     "declare": ids[n] != data["state"] or bool(lines),
                     "lines": [mermaid_text(pretty(x)) for x in lines],
-                    "final": data["final"],
                 }
             )
-        clusters.append(
-            {
-                "role": mermaid_text(role or ""),
-                "id": _role_id(role) if role else "",
-                "frame": role is not None,
-                "initial": ids[_initial(g, role)],
-                "nodes": entries,
-                "edges": [
-                    {
-                        "u": ids[u],
-                        "v": ids[v],
-                        "label": "<br>".join(mermaid_text(x) for x in edge_lines(d["label"])),
-                    }
-                    for u, v, d in _transitions(g, nodes)
-                ],
+            if data["final"]:
+                inner["finals"].append(ids[n])
+        for u, v, d in _transitions(g, nodes):
+            if d.get("kind") == "enter":  # into the sub-mission: its initial state
+                block[u]["initial"] = ids[v]
+                continue
+            edge = {
+                "u": ids[u],
+                "v": ids[v],
+                "label": "<br>".join(mermaid_text(x) for x in edge_lines(d["label"])),
             }
-        )
+            if scope[u] == scope[v]:
+                block[scope[u]]["edges"].append(edge)
+            else:
+                crossing.append(edge)
+        blocks.append(top)
     watches = []
     for u, v, d in g.edges(data=True):
         if d.get("kind") == "watch":
@@ -256,7 +285,8 @@ def to_mermaid(g: nx.DiGraph, style: Style, direction: str, title: str | None) -
             header=header(g),
             title=json.dumps(title, ensure_ascii=False) if title else None,
             direction=direction,
-            clusters=clusters,
+            blocks=blocks,
+            crossing=crossing,
             watches=watches,
         )
     )
