@@ -11,6 +11,7 @@ from pushpull.behaviors.base import Behavior
 from pushpull.compile import Team
 from pushpull.neighbors import choose
 from pushpull.seeding import NOISE, ORDER, TRIGGERS, trial_rng
+from pushpull.smallteam import SmallTeam, applies, reference_forced
 from pushpull.spec import Motion
 from pushpull.target import Target
 from pushpull.world import Percepts
@@ -86,11 +87,16 @@ class Runtime:
         trials: list[int],
         neighbors: str | None = None,
         seeds: list[int] | None = None,
+        small: bool | None = None,
     ):
         """`neighbors`: 'dense', 'kdtree', or None to choose by team size (see neighbors.py).
 
         `seeds`: each trial's own seed, for a batch of trials of several conditions (default:
         `seed` for every trial); a trial's numbers depend only on its seed and index.
+
+        `small`: whether one trial of a few robots may be stepped on Python floats
+        (pushpull/smallteam.py: the same numbers, faster); None: where it applies, unless the
+        environment sets PUSHPULL_REFERENCE. False: always the numpy path.
         """
         self.team = team
         self.target = target
@@ -139,6 +145,12 @@ class Runtime:
             self._terms.append(terms)
             self._columns.append(columns)
         self._n_columns = column
+        if small is None:
+            small = not reference_forced()
+        fits = applies(
+            team.world.n_agents, len(self.trials), self.neighbors, self.asynchronous, team.world
+        )
+        self._small = SmallTeam(self) if small and fits else None
         self._tap: np.ndarray | None = None  # [B, N, K, 2] this step's terms, when recording
         self._fired: np.ndarray | None = None  # [B, N] this step's transitions, when recording
 
@@ -191,6 +203,9 @@ class Runtime:
                     beh.reset(b)
         for trig in team.triggers():
             trig.reset(b)
+        small = self._small
+        if small is not None:
+            small.reset()
         state = np.zeros((b, n), dtype=np.int64)
         for role in team.roles:
             state[:, role.agents] = role.initial
@@ -212,24 +227,39 @@ class Runtime:
         self._which = {}  # per role: which assemblage each agent runs; recomputed on change
         for t in range(steps + 1):
             pos = self.target.sense()
-            rel = pos[:, meas] - region.center
-            rx, ry = rel[..., 0], rel[..., 1]
-            inside = np.add.reduce(rx * rx + ry * ry <= r2, axis=1)
-            if n_meas:
-                first_all = np.where((first_all < 0) & (inside == n_meas) & active, t, first_all)
-            p = Percepts.sense(
-                pos,
-                world,
-                state=state,
-                urging=urging,
-                time_in_state=time_in,
-                noise=self._noise_at(t, n),
-                step=t,
-                method=self.neighbors,
-                uniform=self._uniform_at(t, n),
-            )
+            if small is not None:
+                p = small.sense(
+                    pos, state, urging, time_in, self._noise_at(t, n), t, self._uniform_at(t, n)
+                )
+                inside = small.inside(p)
+                if n_meas and first_all[0] < 0 and inside == n_meas and active[0]:
+                    first_all = np.array([t])
+                inside = np.array([inside])
+            else:
+                rel = pos[:, meas] - region.center
+                rx, ry = rel[..., 0], rel[..., 1]
+                inside = np.add.reduce(rx * rx + ry * ry <= r2, axis=1)
+                if n_meas:
+                    first_all = np.where(
+                        (first_all < 0) & (inside == n_meas) & active, t, first_all
+                    )
+                p = Percepts.sense(
+                    pos,
+                    world,
+                    state=state,
+                    urging=urging,
+                    time_in_state=time_in,
+                    noise=self._noise_at(t, n),
+                    step=t,
+                    method=self.neighbors,
+                    uniform=self._uniform_at(t, n),
+                )
             if team.stop_when is not None:
-                done = np.logical_and.reduce(team.stop_when(p), axis=1) & active
+                if small is not None:
+                    held = np.array([all(small.holds(team.stop_when, p))])
+                else:
+                    held = np.logical_and.reduce(team.stop_when(p), axis=1)
+                done = held & active
                 if _any(done):
                     steps_run = np.where(done, t, steps_run)
                     active = active & ~done
@@ -249,27 +279,42 @@ class Runtime:
                 final_inside = inside
                 break
             # Stopped trials keep their last state, as they would if they had run alone.
-            if self.asynchronous:
-                new_state = self._one_at_a_time(p, state, urging, time_in, active)
-            else:
-                new_state = self._transitions(p, state)
             fired = self._fired
-            if not everyone:
-                new_state = np.where(active[:, None], new_state, state)
-                if fired is not None:
-                    fired = np.where(active[:, None], fired, -1).astype(np.int16)
-            changed = new_state != state
-            if _any(changed):
-                time_in = np.where(changed, 0, time_in)
-                state = new_state
-                urging = team.urges[state]
-                hist = None
-                self._which = {}
+            if small is not None:  # one trial, running (everyone): the same steps on lists
+                moved_to = small.transitions(p, state, fired)
+                states = p._state if moved_to is None else moved_to
+                if moved_to is not None:
+                    new_state = np.array([moved_to], dtype=state.dtype)
+                    time_in = np.where(new_state != state, 0, time_in)
+                    state = new_state
+                    urging = team.urges[state]
+                    hist = None
+            else:
+                if self.asynchronous:
+                    new_state = self._one_at_a_time(p, state, urging, time_in, active)
+                else:
+                    new_state = self._transitions(p, state)
+                if not everyone:
+                    new_state = np.where(active[:, None], new_state, state)
+                    if fired is not None:
+                        fired = np.where(active[:, None], fired, -1).astype(np.int16)
+                changed = new_state != state
+                if _any(changed):
+                    time_in = np.where(changed, 0, time_in)
+                    state = new_state
+                    urging = team.urges[state]
+                    hist = None
+                    self._which = {}
             if record:
                 trace_state.append(state.astype(np.int16))
                 trace_fired.append(fired.copy())
             # Under asynchronous updates the robots have moved already, each at its turn.
-            summed = self._turn_sums if self.asynchronous else self._vectors(p, state)
+            if self.asynchronous:
+                summed = self._turn_sums
+            elif small is not None:
+                summed, velocity = small.vectors(p, states)
+            else:
+                summed = self._vectors(p, state)
             if chosen is not None:
                 keep = active[:, None, None]
                 trace_terms.append(
@@ -281,7 +326,8 @@ class Runtime:
                 last = (trace_terms[-1], trace_total[-1]) if chosen is not None else (None,) * 2
                 watch(t, pos, state, fired, *last)
             if not self.asynchronous:
-                velocity = to_velocity(summed, self.motion)
+                if small is None:
+                    velocity = to_velocity(summed, self.motion)
                 self.target.act(velocity, active)
             if hist is None:
                 flat = (slot_base + state)[active].ravel()
