@@ -244,7 +244,8 @@ def test_mission_run_files_are_the_same_on_both_paths(root, tmp_path, monkeypatc
         monkeypatch.setenv(smallteam.REFERENCE_ENV, env)
         out = tmp_path / f"run{env}"
         args = ["mission", "run", mark, "--steps", "200", "--out", str(out)]
-        assert main([*args, "--record", str(out / "run.mcap"), "--json"]) == 0
+        assert main([*args, "--record", str(tmp_path / f"run{env}.mcap"), "--json"]) == 0
+        (tmp_path / f"run{env}.mcap").rename(out / "run.mcap")
         summary = json.loads((out / "summary.json").read_text())
         summaries.append({k: v for k, v in summary.items() if "file" not in k})
         digests.append(_digest(out))
