@@ -256,10 +256,9 @@ class Runtime:
                 )
             if team.stop_when is not None:
                 if small is not None:
-                    held = np.array([all(small.holds(team.stop_when, p))])
+                    done = np.array([active[0] and all(small.holds(team.stop_when, p))])
                 else:
-                    held = np.logical_and.reduce(team.stop_when(p), axis=1)
-                done = held & active
+                    done = np.logical_and.reduce(team.stop_when(p), axis=1) & active
                 if _any(done):
                     steps_run = np.where(done, t, steps_run)
                     active = active & ~done
@@ -312,7 +311,9 @@ class Runtime:
             if self.asynchronous:
                 summed = self._turn_sums
             elif small is not None:
-                summed, velocity = small.vectors(p, states)
+                sums, velocity = small.vectors(p, states)
+                if chosen is not None:
+                    summed = np.array(sums, dtype=float).reshape(1, n, 2)
             else:
                 summed = self._vectors(p, state)
             if chosen is not None:

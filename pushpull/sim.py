@@ -60,7 +60,8 @@ class Simulator:
     def act(self, velocity: np.ndarray, active: np.ndarray) -> None:
         new = self.pos + velocity
         self._constrain(new)
-        self.pos = np.where(active[:, None, None], new, self.pos)
+        everyone = active[0] if len(active) == 1 else np.logical_and.reduce(active)
+        self.pos = new if everyone else np.where(active[:, None, None], new, self.pos)
 
     def _constrain(self, pos: np.ndarray) -> None:
         self._walls(pos)
@@ -78,7 +79,8 @@ class Simulator:
                 out[..., 0] = np.where(inside & (d == 0), c[..., 0] + r, out[..., 0])
                 pos[inside] = out[inside]
         # An obstacle that reaches past a wall pushes robots through it: the walls win.
-        self._walls(pos)
+        if len(obstacles):
+            self._walls(pos)
 
     def _walls(self, pos: np.ndarray) -> None:
         xmin, ymin, xmax, ymax = self.world.bounds

@@ -132,18 +132,13 @@ class Step:
     `percepts` is the numpy Percepts, built on first use, for everything else.
     """
 
-    def __init__(self, pos, world, state, urging, time_in, noise_, step, uniform):
-        self.pos, self.world, self.step, self.noise, self.uniform = (
-            pos,
-            world,
-            step,
-            noise_,
-            uniform,
-        )
+    def __init__(self, pos, world, state, urging, time_in, noise_, step, uniform, sight):
+        self.pos, self.world, self.step = pos, world, step
+        self.noise, self.uniform = noise_, uniform
+        self.slots, self.everyone = sight  # obstacles (centre, radius squared); no one hidden
         self.state, self.urging, self.time_in_state = state, urging, time_in
-        xy = pos[0].tolist()
-        self.x = [p[0] for p in xy]
-        self.y = [p[1] for p in xy]
+        self.x = pos[0, :, 0].tolist()
+        self.y = pos[0, :, 1].tolist()
         self._geometry = None
         self._percepts = None
 
@@ -171,17 +166,17 @@ class Step:
             n = len(x)
             ox = [[xi - xj for xj in x] for xi in x]
             oy = [[yi - yj for yj in y] for yi in y]
-            d = [
-                [math.sqrt(a * a + b * b) for a, b in zip(ra, rb, strict=True)]
-                for ra, rb in zip(ox, oy, strict=True)
-            ]
-            seen = [[i != j for j in range(n)] for i in range(n)]
-            obstacles = self.world.obstacles(1)
-            slots = []
-            for k in range(len(obstacles)):
-                cx, cy, r, _ = obstacles.slot(k)
-                slots.append((cx, cy, r * r))
-            if slots:
+            d = [[0.0] * n for _ in range(n)]  # symmetric: (-a) * (-a) is a * a
+            for i in range(n):
+                oxi, oyi, di = ox[i], oy[i], d[i]
+                for j in range(i + 1, n):
+                    a, b = oxi[j], oyi[j]
+                    di[j] = d[j][i] = math.sqrt(a * a + b * b)
+            slots = self.slots
+            if not slots:
+                seen = self.everyone  # nobody hidden; never written to
+            else:
+                seen = [[i != j for j in range(n)] for i in range(n)]
                 for i in range(n):
                     xi, yi, row = x[i], y[i], seen[i]
                     for j in range(n):
@@ -213,17 +208,24 @@ def _unit(vx: float, vy: float) -> tuple[float, float, float]:
 def _repel(beh, s: Step) -> list:
     ox, oy, d, seen = s.geometry()
     r = beh.params.sphere
-    cols = beh._small_cols
+    cols = beh._small_cols if len(beh._small_cols) < len(s.x) else None
     out = []
     for i in range(beh.agents.start, beh.agents.stop):
-        di, vi, oxi, oyi = d[i], seen[i], ox[i], oy[i]
         sx = sy = 0.0
-        for j in cols:
-            dj = di[j]
-            if vi[j] and dj < r and dj > EPS:
-                w = (r - dj) / (r * dj)
-                sx += w * oxi[j]
-                sy += w * oyi[j]
+        if cols is None:  # every robot: the columns in order
+            for dj, vj, oxj, oyj in zip(d[i], seen[i], ox[i], oy[i], strict=True):
+                if vj and dj < r and dj > EPS:
+                    w = (r - dj) / (r * dj)
+                    sx += w * oxj
+                    sy += w * oyj
+        else:
+            di, vi, oxi, oyi = d[i], seen[i], ox[i], oy[i]
+            for j in cols:
+                dj = di[j]
+                if vi[j] and dj < r and dj > EPS:
+                    w = (r - dj) / (r * dj)
+                    sx += w * oxi[j]
+                    sy += w * oyi[j]
         out.append((sx, sy))
     return out
 
@@ -482,11 +484,24 @@ class SmallTeam:
             for k, role in enumerate(self.team.roles)
             if role.agents.stop > role.agents.start
         ]
+        self._plans = [
+            [
+                (a, list(active), stateful, columns)
+                for a, ((active, stateful), columns) in enumerate(zip(terms, cols, strict=True))
+            ]
+            for terms, cols in zip(self.runtime._terms, self.runtime._columns, strict=True)
+        ]
+        obstacles = self.team.world.obstacles(1)
+        slots = []
+        for k in range(len(obstacles)):
+            cx, cy, r, _ = obstacles.slot(k)
+            slots.append((cx, cy, r * r))
+        self._sight = (slots, [[i != j for j in range(n)] for i in range(n)])
         self._block = self._fresh = None
 
     def sense(self, pos, state, urging, time_in, noise_, step, uniform) -> Step:
         """The step's percepts (`noise_` is the runtime's noise for this step)."""
-        s = Step(pos, self.team.world, state, urging, time_in, noise_, step, uniform)
+        s = Step(pos, self.team.world, state, urging, time_in, noise_, step, uniform, self._sight)
         s._state = state[0].tolist()
         s._urging = urging[0].tolist()
         s._time_in = time_in[0].tolist()
@@ -560,44 +575,42 @@ class SmallTeam:
             return beh(s.percepts)[0].tolist()
         return kernel(beh, s)
 
-    def vectors(self, s: Step, states: list) -> tuple[np.ndarray, np.ndarray]:
-        """Runtime._vectors and to_velocity on Python values: [1, N, 2] summed vectors and
-        velocities."""
+    def vectors(self, s: Step, states: list) -> tuple[list, np.ndarray]:
+        """Runtime._vectors and to_velocity on Python values: each robot's summed vector, and
+        the [1, N, 2] velocities."""
         rt = self.runtime
         tap = rt._tap
-        n = self.n
-        out = [(0.0, 0.0)] * n
-        bad = False
+        out = [(0.0, 0.0)] * self.n
+        check = 0.0  # stays zero while every sum is finite
         for k, lo, hi, first, asm in self._roles:
             which = [asm[st - first] for st in states[lo:hi]]
             done: dict[int, list] = {}
-            for a, (active, stateful) in enumerate(rt._terms[k]):
+            for a, terms, stateful, columns in self._plans[k]:
                 if a not in which:
                     for beh in stateful:  # nobody runs it: only keep its state current
                         self._compute(beh, s)
                     continue
                 vecs = []
-                for gain, beh in active:
+                for gain, beh in terms:
                     vec = done.get(id(beh))
                     if vec is None:
                         vec = done[id(beh)] = self._compute(beh, s)
                     vecs.append((gain, vec))
-                columns = rt._columns[k][a]
-                for i in range(hi - lo):
-                    if which[i] != a:
-                        continue
+                rows = [i for i, w in enumerate(which) if w == a]
+                # gain * v is v itself for a gain of 1, as the numpy path's `vec if gain == 1`.
+                for i in rows:
                     tx = ty = 0.0
-                    for j, (gain, vec) in enumerate(vecs):
-                        vx, vy = vec[i]
-                        if gain != 1.0:
-                            vx, vy = gain * vx, gain * vy
-                        tx += vx
-                        ty += vy
-                        if tap is not None:
-                            tap[0, lo + i, columns[j]] = (vx, vy)
+                    for gain, vec in vecs:
+                        v = vec[i]
+                        tx += gain * v[0]
+                        ty += gain * v[1]
                     out[lo + i] = (tx, ty)
-                    bad = bad or not (math.isfinite(tx) and math.isfinite(ty))
-        if bad:
+                    check += tx * 0.0 + ty * 0.0
+                if tap is not None:  # recording: each term where this assemblage runs
+                    for i in rows:
+                        for (gain, vec), col in zip(vecs, columns, strict=True):
+                            tap[0, lo + i, col] = (gain * vec[i][0], gain * vec[i][1])
+        if check != 0.0:
             from pushpull.runtime import BehaviorFailure
 
             rt._blame(s.percepts, np.array([states]))  # names the behaviour
@@ -613,8 +626,7 @@ class SmallTeam:
                 scale = max_speed / (speed * safe) if speed * norm > max_speed else 1.0
                 scale = scale * speed
             velocity.append((vx * scale, vy * scale))
-        shape = (1, n, 2)
-        return np.array(out, dtype=float).reshape(shape), np.array(velocity).reshape(shape)
+        return out, np.array(velocity).reshape(1, self.n, 2)
 
 
 def _walk(trig: Trigger):
