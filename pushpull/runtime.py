@@ -255,11 +255,13 @@ class Runtime:
                     uniform=self._uniform_at(t, n),
                 )
             if team.stop_when is not None:
-                if small is not None:
-                    done = np.array([active[0] and all(small.holds(team.stop_when, p))])
+                if small is not None:  # (one trial: stopping when it holds is the same)
+                    stop = all(small.holds(team.stop_when, p)) and bool(active[0])
+                    done = np.array([stop])
                 else:
                     done = np.logical_and.reduce(team.stop_when(p), axis=1) & active
-                if _any(done):
+                    stop = _any(done)
+                if stop:
                     steps_run = np.where(done, t, steps_run)
                     active = active & ~done
                     everyone, hist = False, None
@@ -280,7 +282,7 @@ class Runtime:
             # Stopped trials keep their last state, as they would if they had run alone.
             fired = self._fired
             if small is not None:  # one trial, running (everyone): the same steps on lists
-                moved_to = small.transitions(p, state, fired)
+                moved_to = small.transitions(p, fired)
                 states = p._state if moved_to is None else moved_to
                 if moved_to is not None:
                     new_state = np.array([moved_to], dtype=state.dtype)

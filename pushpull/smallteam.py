@@ -491,6 +491,16 @@ class SmallTeam:
             ]
             for terms, cols in zip(self.runtime._terms, self.runtime._columns, strict=True)
         ]
+        self._transitions = [
+            (
+                role.agents.start,
+                role.agents.stop,
+                [(k, t.source, t.target, t.trigger) for k, t in enumerate(role.transitions)],
+            )
+            for role in self.team.roles
+            if role.transitions
+        ]
+        self._cache: dict[tuple, list] = {}
         obstacles = self.team.world.obstacles(1)
         slots = []
         for k in range(len(obstacles)):
@@ -542,38 +552,63 @@ class SmallTeam:
             return trig(s.percepts)[0].tolist()
         return kernel(trig, s)
 
-    def transitions(self, s: Step, state: np.ndarray, fired: np.ndarray | None) -> np.ndarray:
-        """Runtime._transitions on Python values."""
+    def transitions(self, s: Step, fired: np.ndarray | None) -> list | None:
+        """Runtime._transitions on Python values: the new states, None when none changed."""
         cur = s._state
-        new = list(cur)
+        new = None
         taken = [-1] * self.n if fired is not None else None
-        for role in self.team.roles:
-            if not role.transitions:
-                continue
-            lo, hi = role.agents.start, role.agents.stop
-            moved = [False] * (hi - lo)
-            for k, tr in enumerate(role.transitions):
-                at = [cur[lo + i] == tr.source and not moved[i] for i in range(hi - lo)]
-                if not any(at):
-                    if tr.trigger.stateful:  # keeps its history current
-                        self.holds(tr.trigger, s)
+        for lo, hi, transitions in self._transitions:
+            mine = cur[lo:hi]
+            moved = None
+            for k, source, target, trig in transitions:
+                if source not in mine or (moved is not None and all(moved)):
+                    if trig.stateful:  # keeps its history current
+                        self.holds(trig, s)
                     continue
-                fire = self.holds(tr.trigger, s)
-                for i in range(hi - lo):
-                    if at[i] and fire[i]:
-                        new[lo + i] = tr.target
+                if moved is None:
+                    moved = [False] * (hi - lo)
+                at = [st == source and not m for st, m in zip(mine, moved, strict=True)]
+                if not any(at):
+                    if trig.stateful:
+                        self.holds(trig, s)
+                    continue
+                fire = self.holds(trig, s)
+                for i, (a, f) in enumerate(zip(at, fire, strict=True)):
+                    if a and f:
+                        if new is None:
+                            new = list(cur)
+                        new[lo + i] = target
                         moved[i] = True
                         if taken is not None:
                             taken[lo + i] = k
         if fired is not None:
             fired[0] = taken
-        return new if new != cur else None
+        return new
 
     def _compute(self, beh: Behavior, s: Step) -> list:
         kernel = self._behavior.get(id(beh))
         if kernel is None:
             return beh(s.percepts)[0].tolist()
         return kernel(beh, s)
+
+    def _plan(self, states: list) -> list:
+        """Per role: each assemblage's terms, stateful behaviours, recording columns and the
+        robots (offsets in the role) that run it, for these states (kept per states)."""
+        key = tuple(states)
+        found = self._cache.get(key)
+        if found is None:
+            found = []
+            for k, lo, hi, first, asm in self._roles:
+                which = [asm[st - first] for st in states[lo:hi]]
+                plan = [
+                    (terms, stateful, columns, [i for i, w in enumerate(which) if w == a])
+                    for a, terms, stateful, columns in self._plans[k]
+                ]
+                found.append((lo, plan))
+            if len(self._cache) > 4096:  # (a long run through many states: start again)
+                self._cache.clear()
+            self._cache[key] = found
+        return found
 
     def vectors(self, s: Step, states: list) -> tuple[list, np.ndarray]:
         """Runtime._vectors and to_velocity on Python values: each robot's summed vector, and
@@ -582,11 +617,10 @@ class SmallTeam:
         tap = rt._tap
         out = [(0.0, 0.0)] * self.n
         check = 0.0  # stays zero while every sum is finite
-        for k, lo, hi, first, asm in self._roles:
-            which = [asm[st - first] for st in states[lo:hi]]
+        for lo, plan in self._plan(states):
             done: dict[int, list] = {}
-            for a, terms, stateful, columns in self._plans[k]:
-                if a not in which:
+            for terms, stateful, columns, rows in plan:
+                if not rows:
                     for beh in stateful:  # nobody runs it: only keep its state current
                         self._compute(beh, s)
                     continue
@@ -596,7 +630,6 @@ class SmallTeam:
                     if vec is None:
                         vec = done[id(beh)] = self._compute(beh, s)
                     vecs.append((gain, vec))
-                rows = [i for i, w in enumerate(which) if w == a]
                 # gain * v is v itself for a gain of 1, as the numpy path's `vec if gain == 1`.
                 for i in rows:
                     tx = ty = 0.0
