@@ -15,6 +15,7 @@ from pathlib import Path
 
 import networkx as nx
 import pytest
+from figures import svg_figure
 
 from pushpull.cli import main
 from pushpull.compile import compile_team
@@ -279,7 +280,7 @@ def test_team_view_draws_roles_apart_and_links_them(team):
             x0, y0, x1, y1 = panel.rect
             assert x0 < n.rect[0] and n.rect[2] < x1 and y0 < n.rect[1] and n.rect[3] < y1
         (link,) = [e for e in d.edges if e.kind == "watch"]
-        assert link.source == "pusher.PushToGoal"
+        assert (link.source, link.target) == ("shill.AnchoredWander", "pusher.PushToGoal")
         assert link.to_label == "shill.AnchoredWander->shill.GoToGoal"
 
 
@@ -441,7 +442,7 @@ def test_dot_of_a_team_has_a_cluster_per_role_and_the_links(team):
         "cluster_pusher",
     }
     dashed = [(u, v) for u, v, d in back.edges(data=True) if d.get("style") == "dashed"]
-    assert dashed == [("pusher.PushToGoal", "shill.AnchoredWander")]
+    assert dashed == [("shill.AnchoredWander", "pusher.PushToGoal")]  # to the watched state
     assert "Pursue × 1" in back.nodes["pusher.PushToGoal"]["label"]
 
 
@@ -665,8 +666,10 @@ def test_docs_diagrams_are_up_to_date(root, tmp_path, monkeypatch, capsys):
         cmd = [*cmd]
         cmd[cmd.index("-o") + 1] = str(fresh)
         assert main(cmd) == 0, cmd
-        if out.suffix == ".svg":
-            assert _svg_texts(fresh.read_bytes()) == _svg_texts(out.read_bytes()), out
+        if out.suffix == ".svg":  # the same words and the same lines, to 0.1 pt
+            assert svg_figure(fresh.read_bytes()) == svg_figure(out.read_bytes()), (
+                f"{out} is stale: rerun docs/diagrams.md"
+            )
         else:
             assert fresh.read_text() == out.read_text(), f"{out} is stale: rerun docs/diagrams.md"
     capsys.readouterr()

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import re
-import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
+from figures import svg_figure
 
 from pushpull.cli import main
 from pushpull.diagram import mission_graph
@@ -62,10 +62,6 @@ def test_the_gallery_shows_each_mission_file_as_it_is():
         assert f.read_text() in blocks, f"docs/gallery.md does not show {f.name} as it is"
 
 
-def _texts(data: bytes) -> list[str]:
-    return [t.text or "" for t in ET.fromstring(data).iter("{http://www.w3.org/2000/svg}text")]
-
-
 def test_the_gallery_diagrams_are_current(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(ROOT)
     text = (ROOT / "docs/gallery.md").read_text()
@@ -81,7 +77,7 @@ def test_the_gallery_diagrams_are_current(tmp_path, monkeypatch, capsys):
         cmd[cmd.index("-o") + 1] = str(fresh)
         assert main(cmd) == 0, cmd
         assert "warning" not in capsys.readouterr().err, cmd
-        assert _texts(fresh.read_bytes()) == _texts(out.read_bytes()), f"{out} is stale"
+        assert svg_figure(fresh.read_bytes()) == svg_figure(out.read_bytes()), f"{out} is stale"
 
 
 @pytest.mark.slow

@@ -149,7 +149,8 @@ def to_dot(g: nx.DiGraph, style: Style, layout: str, direction: str, title: str 
             }
         )
     watches = [
-        {"u": u, "v": v, "tooltip": "; ".join(_watch_text(g, u, v, d))}
+        # from the watching transition's state to the state it watches, as drawn
+        {"u": v, "v": u, "tooltip": "; ".join(_watch_text(g, u, v, d))}
         for u, v, d in g.edges(data=True)
         if d.get("kind") == "watch"
     ]

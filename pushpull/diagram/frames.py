@@ -8,6 +8,7 @@ from pushpull.diagram.geometry import Drawing, Label, Panel, rects_overlap
 from pushpull.diagram.layout import make_label
 
 FRAME_PAD = 5.0  # between a sub-mission's frame and its states (pt)
+TITLE_CLEAR = 6.0  # between a frame's title and any other label (pt)
 
 
 def add_frames(d: Drawing, g: nx.DiGraph, nodes: list[str] | None = None) -> None:
@@ -67,11 +68,12 @@ def _within(inner: tuple, outer: tuple) -> bool:
 
 
 def _crowded(lab: Label, d: Drawing, pad: float = 1.0) -> bool:
-    """Whether a label would touch a state, another label or a line."""
+    """Whether a label would touch a state or a line, or stand so near another label that
+    the two read as one."""
     r = lab.rect
     if any(n.hits(r, pad) for n in d.nodes.values()):
         return True
-    if any(rects_overlap(r, o.rect, pad) for _, o in d.labels() if o is not lab):
+    if any(rects_overlap(r, o.rect, TITLE_CLEAR) for _, o in d.labels() if o is not lab):
         return True
     return any(
         r[0] - pad < x < r[2] + pad and r[1] - pad < y < r[3] + pad

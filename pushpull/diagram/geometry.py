@@ -18,6 +18,9 @@ Rect = tuple[float, float, float, float]  # x0, y0, x1, y1
 
 LINE_SPACING = 1.3  # line height as a multiple of the font size
 DOUBLE_GAP = 2.2  # gap between the two outlines of a final state (pt)
+#: How much nearer a label must be to its own line than to any other, so that a reader pairs
+#: it with the right arrow at a glance (pt).
+LABEL_MARGIN = 2.0
 
 
 @dataclass(frozen=True)
@@ -290,11 +293,15 @@ class Drawing:
         for e in self.edges:
             pts = e.points()
             name = f"{e.source}->{e.target}"
+            # a cross-role link, drawn over the panels, keeps clear of every label but its own
+            near = max(pad, LABEL_MARGIN) if e.kind == "watch" else pad
             for k, lab in labels:
                 if k == e.to_label:
                     continue
                 r = lab.rect
-                if any(r[0] - pad < x < r[2] + pad and r[1] - pad < y < r[3] + pad for x, y in pts):
+                if any(
+                    r[0] - near < x < r[2] + near and r[1] - near < y < r[3] + near for x, y in pts
+                ):
                     out.append(f"line {name} crosses the label of {k}")
             for n in nodes:
                 if n.id in (e.source, e.target):
@@ -309,33 +316,51 @@ class Drawing:
                     out.append(f"state {n.id} lies in the frame of {title}")
         return out
 
-    def _misplaced_labels(self, slack: float = 1.5) -> list[str]:
-        """Labels that lie nearer another line than their own, so a reader pairs them wrongly.
-
-        Distances run from the label's box to the nearest point of each line (0 when the line
-        touches the box); a line must be nearer by more than `slack` points to count.
-        """
+    def _misplaced_labels(self, margin: float = LABEL_MARGIN) -> list[str]:
+        """Labels that are not clearly nearer their own line than any other, so a reader may
+        pair them wrongly: another line is less than `margin` points farther from the label's
+        box than its own (distances to the nearest point of each line, 0 when it touches)."""
         out = []
         lines = [e for e in self.edges if e.kind in ("transition", "enter")]
         points = {id(e): e.points() for e in lines}
         for e in lines:
             if e.label is None or not any(e.label.lines):
                 continue
-            r = e.label.rect
-            own = _rect_distance(r, points[id(e)])
-            for o in lines:
-                if o is e or (o.source, o.target) == (e.source, e.target):
-                    continue
-                if _rect_distance(r, points[id(o)]) + slack < own:
-                    out.append(
-                        f"the label of {e.source}->{e.target} lies nearer the line "
-                        f"{o.source}->{o.target} than its own"
-                    )
-                    break
+            o = nearer_line(e.label, e, lines, points, margin)
+            if o is not None:
+                out.append(
+                    f"the label of {e.source}->{e.target} lies nearer the line "
+                    f"{o.source}->{o.target} than its own"
+                )
         return out
 
 
 # --- helpers ---------------------------------------------------------------------------------
+def nearer_line(
+    lab: Label,
+    own: EdgeShape,
+    lines: list[EdgeShape],
+    points: dict[int, list[Pt]] | None = None,
+    margin: float = LABEL_MARGIN,
+) -> EdgeShape | None:
+    """The first of `lines` (other than `own` and lines between the same two states) that is
+    not at least `margin` farther from the label's box than `own`; None if every one is."""
+    points = points if points is not None else {}
+
+    def pts(e: EdgeShape) -> list[Pt]:
+        if id(e) not in points:
+            points[id(e)] = e.points()
+        return points[id(e)]
+
+    mine = _rect_distance(lab.rect, pts(own))
+    for o in lines:
+        if o is own or (o.source, o.target) == (own.source, own.target):
+            continue
+        if _rect_distance(lab.rect, pts(o)) < mine + margin:
+            return o
+    return None
+
+
 def _rect_distance(r: Rect, pts: list[Pt]) -> float:
     """The distance from the box `r` to the nearest of `pts` (0 for a point inside)."""
     best = math.inf

@@ -7,14 +7,17 @@ being dropped on top of it. A two-way transition thus becomes two chains through
 drawn as two separate curves, each with its label on its outer side. Self-loops get room beside
 their state. The order within ranks minimises crossings (barycentre sweeps and transpositions),
 positions along a rank come from a few rounds of weighted least squares under spacing
-constraints (exact, by pool-adjacent-violators).
+constraints (exact, by pool-adjacent-violators). A transition back past a rank of states goes
+round the drawing, in a lane outside everything in the ranks it passes. Lines leave and enter
+states along the ray from the state's centre and run straight under their labels, the turns
+between as quadratic curves that bend one way (`_curve`).
 
 `circular` puts the states on a circle (initial state on the left, then clockwise in file order),
 draws two-way transitions as two arcs bending apart, self-loops pointing outward, and places each
 label at the first free spot along its edge; the circle grows until nothing overlaps.
 
 `team` lays out each role's FSA in a panel of its own, side by side, and draws the cross-role
-links (dashed) from a watched state to the label of the transition that watches it.
+links (dashed) from the transition that watches a state of another role to that state.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from dataclasses import dataclass, field
 import networkx as nx
 
 from pushpull.diagram.geometry import (
+    LABEL_MARGIN,
     Drawing,
     EdgeShape,
     Label,
@@ -40,6 +44,7 @@ from pushpull.diagram.geometry import (
     edge_lines,
     lerp,
     line_seg,
+    nearer_line,
     rects_overlap,
     reverse,
     unit,
@@ -48,7 +53,9 @@ from pushpull.diagram.nodes import node_shapes
 
 CLEAR = 3.0  # between a line and its label (pt)
 NODESEP = 12.0  # between neighbours in a rank (pt)
+LABEL_GAP = 10.0  # between a label's text and the next line in its rank (pt)
 RANKSEP = 16.0  # least gap between ranks (pt)
+BEND = 0.5  # and more where an edge must cross over: this much of the offset it makes
 ARROW = 18.0  # length of the initial-state arrow (pt)
 LOOP = 24.0  # control length of a self-loop (pt)
 PANEL_PAD = 8.0  # inside a team panel's frame (pt)
@@ -244,8 +251,12 @@ def _isotonic(targets: list[float], weights: list[float], seps: list[float]) -> 
 
 
 def _gap(a: _V, b: _V) -> float:
+    """The least gap between neighbours in a rank: wider on a label's text side, so that the
+    next line stands well farther from the text than the label's own line."""
     if a.kind == "state" or b.kind == "state":
         return NODESEP
+    if (a.kind == "label" and a.side > 0) or (b.kind == "label" and b.side < 0):
+        return LABEL_GAP
     return 6.0
 
 
@@ -278,7 +289,7 @@ def _positions(ranks: list[list[_V]]) -> None:
     _snap(ranks)
 
 
-def _snap(ranks: list[list[_V]], tol: float = 4.0) -> None:
+def _snap(ranks: list[list[_V]], tol: float = 10.0) -> None:
     """Line up a bend with its neighbour on the edge where the two are nearly level and the
     move keeps the rank's spacing, so that long edges run straight instead of wobbling."""
     for _ in range(3):
@@ -399,12 +410,14 @@ def layered(
     for n in [initial, *g.nodes]:
         visit(verts[n])
     _order(ranks)
+    around = _around(chains, ranks, out=-loop_side)
+    outside = {id(c.label): side for c, side in around if c.label is not None}
 
     # label sides: one side by default; the two chains of a two-way transition face apart
     for r in ranks:
         labs = [v for v in r if v.kind == "label"]
-        for v in labs:
-            v.side = label_side
+        for v in labs:  # a long back edge's label outside the drawing, like its line
+            v.side = outside.get(id(v), label_side)
         for c1 in chains:
             for c2 in chains:
                 if c1.label in labs and c2.label in labs and (c1.u, c1.v) == (c2.v, c2.u):
@@ -418,6 +431,7 @@ def layered(
             far = CLEAR + los
             c.label.lo, c.label.hi = (2.0, far) if c.label.side > 0 else (far, 2.0)
     _positions(ranks)
+    _lanes(around, ranks)
 
     # rank coordinates, with gaps that grow with the bends the edges must make
     width = [max((v.rs for v in r), default=0.0) for r in ranks]
@@ -427,7 +441,7 @@ def layered(
             (abs(v.pos - w.pos) for v in ranks[i - 1] for w, _ in v.down),
             default=0.0,
         )
-        gap = max(RANKSEP, 0.3 * bend)
+        gap = max(RANKSEP, BEND * bend)
         centre[i] = centre[i - 1] + width[i - 1] / 2 + gap + width[i] / 2
     if centres is not None:
         centre = [centres[i] if i < len(centres) else centre[i] for i in range(nranks)]
@@ -436,73 +450,42 @@ def layered(
         v = verts[n]
         s.x, s.y = to_xy(centre[v.rank], v.pos)
 
-    def port(n: str, r_side: int, toward: list[tuple[int, float]]) -> dict[int, Pt]:
-        """Points on one rank side of state n, one per chain, spread across it in the order of
-        the chains' next bends so that they do not cross at the state."""
-        s, v = shapes[n], verts[n]
-        ar, ao = ext(s.w / 2, s.h / 2)
-        out: dict[int, Pt] = {}
-        toward = sorted(toward, key=lambda kv: kv[1])
-        m = len(toward)
-        for j, (k, o) in enumerate(toward):
-            if m == 1:
-                off = max(-0.35 * ao, min(0.35 * ao, 0.3 * (o - v.pos)))
-            else:
-                off = 0.55 * ao * (2 * j / (m - 1) - 1)
-            dr = ar if s.shape == "box" else ar * math.sqrt(max(0.0, 1.0 - (off / ao) ** 2))
-            out[k] = to_xy(centre[v.rank] + r_side * dr, v.pos + off)
-        return out
-
-    after: dict[str, list[tuple[int, float]]] = {n: [] for n in g.nodes}
-    before: dict[str, list[tuple[int, float]]] = {n: [] for n in g.nodes}
-    for k, c in enumerate(chains):
-        after[c.verts[0].key].append((k, c.verts[1].pos))
-        before[c.verts[-1].key].append((k, c.verts[-2].pos))
-    starts, ends = {}, {}
-    for n in g.nodes:
-        starts.update(port(n, 1, after[n]))
-        ends.update(port(n, -1, before[n]))
-
-    along = to_xy(1.0, 0.0)  # the rank direction, in xy
-
-    def route(c: _Chain, k: int, smooth: bool) -> list[Seg]:
-        """The chain's curve: level across each label slot (and, unless `smooth`, across each
-        bend's rank too; smooth bends are passed through in the direction of the chain)."""
-        pts: list[tuple[Pt, Pt | None]] = [(starts[k], along)]
+    def route(c: _Chain, smooth: bool, tight: bool, f: float) -> list[Seg]:
+        """The chain's curve (see `_curve`): straight under its label (across the label's
+        width if `tight`, else across its rank) and level across each bend's rank unless
+        `smooth`; `f` places the turns between ranks."""
         a, b = c.verts[0], c.verts[-1]
-        # level from the state to the edge of its rank, where a wider neighbour or a loop's
-        # label may take the room beside the state
-        pts.append((_at_rank_edge(starts[k], centre[a.rank] + width[a.rank] / 2, lr), along))
-        for x in c.verts[1:-1]:
-            if smooth and x.kind == "dummy":
-                pts.append((to_xy(centre[x.rank], x.pos), None))
+        items: list[tuple[str, Pt, Pt]] = []  # ("ctrl", p, p) or ("run", start, end)
+        prev_edge = centre[a.rank] + width[a.rank] / 2  # where the last rank ends
+        for i, x in enumerate(c.verts[1:-1], start=1):
+            nxt = c.verts[i + 1]
+            if x.kind == "dummy" and smooth:
+                p_ = to_xy(centre[x.rank], x.pos)
+                items.append(("ctrl", p_, p_))
+                prev_edge = centre[x.rank]
                 continue
             half = width[x.rank] / 2
-            pts.append((to_xy(centre[x.rank] - half, x.pos), along))
-            pts.append((to_xy(centre[x.rank] + half, x.pos), along))
-        pts.append((_at_rank_edge(ends[k], centre[b.rank] - width[b.rank] / 2, lr), along))
-        pts.append((ends[k], along))
-        tangents: list[Pt] = []
-        for i, (_, t) in enumerate(pts):
-            if t is None:
-                q0, q1 = pts[i - 1][0], pts[i + 1][0]
-                dx, dy = q1[0] - q0[0], q1[1] - q0[1]
-                n_ = math.hypot(dx, dy) or 1.0
-                t = (dx / n_, dy / n_)
-            tangents.append(t)
-        segs = []
-        for i in range(len(pts) - 1):
-            a_, b_ = pts[i][0], pts[i + 1][0]
-            if math.hypot(b_[0] - a_[0], b_[1] - a_[1]) < 1e-9:
-                continue
-            ta, tb = tangents[i], tangents[i + 1]
-            if ta == tb == along and abs(_cross(a_, b_, lr)) < 1e-9:
-                segs.append(line_seg(a_, b_))
-                continue
-            dist = abs((b_[0] - a_[0]) if lr else (b_[1] - a_[1]))
-            ka = 0.45 * dist / max(abs(ta[0] if lr else ta[1]), 0.2)
-            kb = 0.45 * dist / max(abs(tb[0] if lr else tb[1]), 0.2)
-            segs.append((a_, add(a_, ta, ka), add(b_, tb, -kb), b_))
+            if tight and x.label is not None:
+                half = min(half, ext(x.label.w, x.label.h)[0] / 2 + CLEAR)
+            r0, r1 = centre[x.rank] - half, centre[x.rank] + half
+            if nxt.kind == "dummy" and smooth:
+                next_edge = centre[nxt.rank]
+            else:
+                next_edge = centre[nxt.rank] - width[nxt.rank] / 2
+            qa = to_xy(r0 - f * (r0 - prev_edge), x.pos)
+            qb = to_xy(r1 + f * (next_edge - r1), x.pos)
+            items += [
+                ("ctrl", qa, qa),
+                ("run", to_xy(r0, x.pos), to_xy(r1, x.pos)),
+                ("ctrl", qb, qb),
+            ]
+            prev_edge = r1
+        sa, sb = shapes[a.key], shapes[b.key]
+        first = next(p_ for k_, p_, _ in items if k_ == "ctrl")
+        last = next(p_ for k_, p_, _ in reversed(items) if k_ == "ctrl")
+        start = sa.boundary(first[0] - sa.x, first[1] - sa.y)
+        end = sb.boundary(last[0] - sb.x, last[1] - sb.y)
+        segs = _curve(start, items, end)
         return reverse(segs) if c.reversed else segs
 
     edges: list[EdgeShape] = []
@@ -526,27 +509,99 @@ def layered(
     d = Drawing(shapes, edges, style, ranks=centre)
     for k, c in enumerate(chains):
         e = edges[k]
-        e.segs = route(c, k, smooth=True)
-        if any(x.kind == "dummy" for x in c.verts) and _line_conflicts(e, d):
-            e.segs = route(c, k, smooth=False)
+        # smooth, tight, f: the gentlest route first, then straighter and wider ones
+        tries = [(True, True, 0.5), (True, False, 0.5), (False, True, 0.5), (False, False, 0.5)]
+        tries += [(False, False, 0.2), (False, False, 0.8)]
+        if not any(x.kind == "dummy" for x in c.verts):
+            tries = [t for t in tries if not t[0]]
+        for t in tries:
+            e.segs = route(c, *t)
+            # clear of other labels by more than its own label is of it
+            if not _line_conflicts(e, d, CLEAR + LABEL_MARGIN):
+                break
+        else:
+            e.segs = route(c, *tries[0])
     return d
 
 
-def _at_rank_edge(p: Pt, r: float, lr: bool) -> Pt:
-    """The point level with p (across the ranks) at rank coordinate r."""
-    return (r, p[1]) if lr else (p[0], -r)
+def _curve(start: Pt, items: list[tuple[str, Pt, Pt]], end: Pt) -> list[Seg]:
+    """A smooth line from `start` to `end` guided by control points and straight runs.
+
+    Each control point is the corner of a quadratic piece; the pieces meet halfway between two
+    control points, or where a run begins or ends, so the line is tangent to its control
+    polygon there and turns one way between two meeting points: it leaves `start` straight
+    towards the first control point (along the ray from a state's centre through `start`)
+    and runs straight along each run (the line under a label).
+    """
+    segs: list[Seg] = []
+    cur = start
+    for i, (kind, p, q) in enumerate(items):
+        if kind == "run":
+            if math.dist(cur, p) > 1e-9:
+                segs.append(line_seg(cur, p))
+            segs.append(line_seg(p, q))
+            cur = q
+            continue
+        nxt = items[i + 1] if i + 1 < len(items) else None
+        if nxt is None:
+            j = end
+        elif nxt[0] == "run":
+            j = nxt[1]
+        else:
+            j = lerp(p, nxt[1], 0.5)
+        segs.append(_quad(cur, p, j))
+        cur = j
+    if math.dist(cur, end) > 1e-9:
+        segs.append(line_seg(cur, end))
+    return [s for s in segs if math.dist(s[0], s[3]) > 1e-9]
 
 
-def _cross(a: Pt, b: Pt, lr: bool) -> float:
-    """Offset across the ranks between two points (0 when they lie on one rank line)."""
-    return (b[1] - a[1]) if lr else (b[0] - a[0])
+def _quad(p0: Pt, q: Pt, p2: Pt) -> Seg:
+    """The quadratic Bézier p0-q-p2 as a cubic segment."""
+    return (p0, lerp(p0, q, 2 / 3), lerp(p2, q, 2 / 3), p2)
 
 
-def _dir(s: NodeShape, p: Pt) -> Pt:
-    """Unit vector from a state's centre to a point of its outline."""
-    dx, dy = p[0] - s.x, p[1] - s.y
-    n = math.hypot(dx, dy) or 1.0
-    return (dx / n, dy / n)
+def _around(chains: list[_Chain], ranks: list[list[_V]], out: int) -> list[tuple[_Chain, int]]:
+    """Send each long back edge (one that passes a rank of states) round the drawing: its
+    vertices go to one end of their ranks, shorter ones inside longer ones. The end is the one
+    nearer its two states (fewest vertices between them and it), `out` on a tie (+1 the far
+    end of the order axis, -1 the near). Returns the chains with their ends, innermost first."""
+    long = [c for c in chains if c.reversed and c.verts[-1].rank - c.verts[0].rank > 2]
+    long.sort(key=lambda c: (c.verts[-1].rank - c.verts[0].rank, c.verts[0].rank))
+    around = []
+    for c in long:
+        ends = (c.verts[0], c.verts[-1])
+        before = sum(ranks[v.rank].index(v) for v in ends)
+        after = sum(len(ranks[v.rank]) - 1 - ranks[v.rank].index(v) for v in ends)
+        side = out if before == after else (1 if after < before else -1)
+        around.append((c, side))
+        for x in c.verts[1:-1]:
+            r = ranks[x.rank]
+            r.remove(x)
+            if side > 0:
+                r.append(x)
+            else:
+                r.insert(0, x)
+    return around
+
+
+def _lanes(around: list[tuple[_Chain, int]], ranks: list[list[_V]]) -> None:
+    """Put each chain sent round the drawing (by `_around`) in one lane beyond everything else
+    in the ranks it passes, innermost first, so that it runs straight."""
+    for c, out in around:
+        lane = -math.inf  # along `out`
+        for x in c.verts[1:-1]:
+            r = ranks[x.rank]
+            i = r.index(x)
+            if out > 0:
+                p = r[i - 1] if i > 0 else None
+                reach = p.pos + p.hi + _gap(p, x) + x.lo if p else x.pos
+            else:
+                n = r[i + 1] if i + 1 < len(r) else None
+                reach = n.pos - n.lo - _gap(x, n) - x.hi if n else x.pos
+            lane = max(lane, out * reach, out * x.pos)
+        for x in c.verts[1:-1]:
+            x.pos = out * lane
 
 
 # --- circular --------------------------------------------------------------------------------
@@ -630,6 +685,7 @@ def _circular_at(g: nx.DiGraph, style: Style, radius: float) -> Drawing:
     else:
         ie = initial_edge(init, cands[0])
     d.edges.append(ie)
+    lines = [e for e in d.edges if e.kind == "transition"]
     for e, seg, side in pending:
         lab = e.label
         assert lab is not None
@@ -643,7 +699,9 @@ def _circular_at(g: nx.DiGraph, style: Style, radius: float) -> Drawing:
                     dist = CLEAR + 1.5 + extra + _half_extent(lab, (nx_, ny_))
                     lab.x, lab.y = x + nx_ * dist, y + ny_ * dist
                     lab.align = "center" if abs(nx_) < 0.7 else ("left" if nx_ > 0 else "right")
-                    if not _label_conflicts(lab, d, placed, None):
+                    if not _label_conflicts(lab, d, placed, None) and not nearer_line(
+                        lab, e, lines
+                    ):
                         spot = (lab.x, lab.y)
                         break
                 if spot:
@@ -678,16 +736,19 @@ def _label_conflicts(lab: Label, d: Drawing, placed: list[Label], own: EdgeShape
     return False
 
 
-def _line_conflicts(e: EdgeShape, d: Drawing) -> bool:
-    """Whether the line runs through a state (other than its ends) or any label."""
+def _line_conflicts(e: EdgeShape, d: Drawing, clear: float = 1.0) -> bool:
+    """Whether the line runs through a state (other than its ends) or within `clear` of any
+    other line's label."""
     pts = e.points()
     for n in d.nodes.values():
         if n.id not in (e.source, e.target) and any(n.contains(p, 1.0) for p in pts):
             return True
     for o in d.edges:
-        if o.label is not None:
+        if o.label is not None and o is not e and any(o.label.lines):
             r = o.label.rect
-            if any(r[0] - 1 < x < r[2] + 1 and r[1] - 1 < y < r[3] + 1 for x, y in pts):
+            if any(
+                r[0] - clear < x < r[2] + clear and r[1] - clear < y < r[3] + clear for x, y in pts
+            ):
                 return True
     return False
 
@@ -698,7 +759,8 @@ LAYOUT_FUNCS = {"layered": layered, "circular": circular}
 # --- team ------------------------------------------------------------------------------------
 def team(g: nx.DiGraph, style: Style, layout: str = "layered", direction: str = "TB") -> Drawing:
     """Each role's FSA in a panel, panels side by side (stacked for a left-to-right layered
-    layout), and a dashed link from each watched state to the transition that watches it."""
+    layout), and a dashed arrow from each transition that watches another role's state to
+    that state."""
     func = LAYOUT_FUNCS[layout]
     stacked = layout == "layered" and direction == "LR"
     drawings: list[tuple[str, nx.DiGraph]] = []
@@ -780,9 +842,14 @@ def team(g: nx.DiGraph, style: Style, layout: str = "layered", direction: str = 
     return d
 
 
-def _watch_link(src: NodeShape, target: EdgeShape, d: Drawing) -> EdgeShape:
-    """A dashed link from a watched state to the label of the transition that watches it,
-    entering the label from whichever side gives a route clear of states and other labels."""
+def _watch_link(watched: NodeShape, target: EdgeShape, d: Drawing) -> EdgeShape:
+    """A dashed arrow from the transition `target`, which waits on another role's state, to
+    that state: its tip on the state's outline, aimed at the centre.
+
+    Of the ways out of the transition (a side of its label other than the one along its line,
+    or the line itself under the label) and into the state (around the direction
+    towards the label), the one that crosses the fewest states, labels and lines wins, the
+    shorter and straighter of equals."""
     lab = target.label
     assert lab is not None
     x0, y0, x1, y1 = lab.rect
@@ -793,36 +860,80 @@ def _watch_link(src: NodeShape, target: EdgeShape, d: Drawing) -> EdgeShape:
         ((lab.x, y1 + gap), (0.0, 1.0)),
         ((lab.x, y0 - gap), (0.0, -1.0)),
     ]
-    # nearest side first
-    sides.sort(key=lambda s: math.hypot(s[0][0] - src.x, s[0][1] - src.y))
     key = f"{target.source}->{target.target}"
-    best, best_n = None, math.inf
-    for end, normal in sides:
-        for reach in (0.35, 0.6, 0.9):
-            start = src.boundary(end[0] - src.x, end[1] - src.y)
-            dist = math.hypot(end[0] - start[0], end[1] - start[1])
-            sdir = _dir(src, start)
-            seg = (start, add(start, sdir, reach * dist), add(end, normal, reach * dist), end)
-            e = EdgeShape(src.id, target.source, [seg], None, kind="watch", to_label=key)
-            n = _link_conflicts(e, d)
-            if n < best_n:
-                best, best_n = e, n
-            if n == 0:
-                return e
+    lines = [e for e in d.edges if e.kind != "initial"]
+    best, best_cost = None, math.inf
+    own = target.points()
+    sides = [s for s in sides if min(math.dist(s[0], q) for q in own) >= CLEAR + gap]
+    # or from the transition's own line, under the label, away from it
+    q = min(own, key=lambda p: math.dist(p, (lab.x, lab.y)))
+    n = math.dist(q, (lab.x, lab.y)) or 1.0
+    sides.append((q, ((q[0] - lab.x) / n, (q[1] - lab.y) / n)))
+    for start, normal in sides:
+        toward = math.degrees(math.atan2(start[1] - watched.y, start[0] - watched.x))
+        for turn in (0.0, 30.0, -30.0, 60.0, -60.0, 90.0, -90.0):
+            u = unit(toward + turn)
+            end = watched.boundary(*u)
+            dist = math.dist(start, end)
+            for out, into in itertools.product((0.15, 0.3, 0.5), (0.3, 0.5)):
+                seg = (start, add(start, normal, out * dist), add(end, u, into * dist), end)
+                e = EdgeShape(target.source, watched.id, [seg], None, kind="watch", to_label=key)
+                cost = 100.0 * _link_conflicts(e, d) + 10.0 * _crossings_with(e, lines)
+                cost += _length(seg) / 1000.0 + _turning(seg) / 20.0  # short and gentle
+                if cost < best_cost:
+                    best, best_cost = e, cost
     assert best is not None
     return best
 
 
+def _length(seg: Seg) -> float:
+    pts = [bezier(seg, i / 16) for i in range(17)]
+    return sum(math.dist(a, b) for a, b in itertools.pairwise(pts))
+
+
+def _turning(seg: Seg) -> float:
+    """How much a segment turns along its length, in radians."""
+    pts = [bezier(seg, i / 16) for i in range(17)]
+    angles = [math.atan2(b[1] - a[1], b[0] - a[0]) for a, b in itertools.pairwise(pts)]
+    return sum(
+        abs((b - a + math.pi) % (2 * math.pi) - math.pi) for a, b in itertools.pairwise(angles)
+    )
+
+
+def _crossings_with(e: EdgeShape, others: list[EdgeShape]) -> int:
+    """How many times the line of `e` crosses the lines of `others`."""
+    mine = list(itertools.pairwise(e.points(16)))
+    n = 0
+    for o in others:
+        if o is e:
+            continue
+        for p, q in itertools.pairwise(o.points(16)):
+            n += sum(_segments_cross(p, q, a, b) for a, b in mine)
+    return n
+
+
+def _segments_cross(p: Pt, q: Pt, a: Pt, b: Pt) -> bool:
+    def side(o: Pt, r: Pt, t: Pt) -> float:
+        return (r[0] - o[0]) * (t[1] - o[1]) - (r[1] - o[1]) * (t[0] - o[0])
+
+    return side(p, q, a) * side(p, q, b) < 0 and side(a, b, p) * side(a, b, q) < 0
+
+
 def _link_conflicts(e: EdgeShape, d: Drawing) -> int:
-    """How many states (other than its source) and labels (other than its own) a link crosses."""
+    """How many states a link crosses (its own state anywhere before its tip) and how many
+    labels other than its own it passes within `CLEAR` of."""
     pts = e.points()
     n = sum(
-        1 for s in d.nodes.values() if s.id != e.source and any(s.contains(p, 1.0) for p in pts)
+        1
+        for s in d.nodes.values()
+        if (s.id != e.target and any(s.contains(p, 1.0) for p in pts))
+        or (s.id == e.target and any(s.contains(p) for p in pts[:-3]))
     )
     for k, lab in d.labels():
         if k == e.to_label or k.startswith("panel"):
             continue
         r = lab.rect
-        if any(r[0] - 1 < x < r[2] + 1 and r[1] - 1 < y < r[3] + 1 for x, y in pts):
+        pad = CLEAR
+        if any(r[0] - pad < x < r[2] + pad and r[1] - pad < y < r[3] + pad for x, y in pts):
             n += 1
     return n
