@@ -54,6 +54,7 @@ from pushpull.diagram.nodes import node_shapes
 CLEAR = 3.0  # between a line and its label (pt)
 NODESEP = 12.0  # between neighbours in a rank (pt)
 LABEL_GAP = 10.0  # between a label's text and the next line in its rank (pt)
+PAIR_GAP = 10.0  # between the two lines of a two-way transition, back to back (pt)
 RANKSEP = 16.0  # least gap between ranks (pt)
 BEND = 0.5  # and more where an edge must cross over: this much of the offset it makes
 ARROW = 18.0  # length of the initial-state arrow (pt)
@@ -139,6 +140,7 @@ class _V:
     pos: float = 0.0  # order coordinate of the port
     side: int = 1  # label: which side of its line the text goes (+1 after, -1 before)
     label: Label | None = None  # the text of a label slot
+    pair: bool = False  # label: one of the two chains of a two-way transition
     up: list[tuple[_V, float]] = field(default_factory=list)
     down: list[tuple[_V, float]] = field(default_factory=list)
 
@@ -257,6 +259,8 @@ def _gap(a: _V, b: _V) -> float:
         return NODESEP
     if (a.kind == "label" and a.side > 0) or (b.kind == "label" and b.side < 0):
         return LABEL_GAP
+    if a.pair and b.pair:  # the two lines of a two-way transition, apart where they meet
+        return PAIR_GAP
     return 6.0
 
 
@@ -423,6 +427,7 @@ def layered(
                 if c1.label in labs and c2.label in labs and (c1.u, c1.v) == (c2.v, c2.u):
                     i1, i2 = r.index(c1.label), r.index(c2.label)
                     c1.label.side = -1 if i1 < i2 else 1
+                    c1.label.pair = True
     for c in chains:
         if c.label is not None:
             lab = c.label.label
