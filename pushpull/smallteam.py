@@ -38,9 +38,9 @@ from pushpull.behaviors.base import EPS, Behavior
 from pushpull.triggers import Trigger
 from pushpull.world import Percepts, World
 
-#: The most robots a trial may have for this path: beyond, pair-by-pair Python costs more than
-#: the numpy path's calls (docs/performance.md).
-MAX_AGENTS = 10
+#: The most robots a trial may have for this path: from about 30 on, pair-by-pair Python costs
+#: more than the numpy path's calls (docs/performance.md).
+MAX_AGENTS = 24
 
 #: Set to anything but 0 or empty to run the numpy (reference) path everywhere.
 REFERENCE_ENV = "PUSHPULL_REFERENCE"
@@ -135,7 +135,7 @@ class Step:
     def __init__(self, pos, world, state, urging, time_in, noise_, step, uniform, sight):
         self.pos, self.world, self.step = pos, world, step
         self.noise, self.uniform = noise_, uniform
-        self.slots, self.everyone = sight  # obstacles (centre, radius squared); no one hidden
+        self.slots, self.everyone = sight  # obstacles (centre, r squared, r); no one hidden
         self.state, self.urging, self.time_in_state = state, urging, time_in
         self.x = pos[0, :, 0].tolist()
         self.y = pos[0, :, 1].tolist()
@@ -177,22 +177,30 @@ class Step:
                 seen = self.everyone  # nobody hidden; never written to
             else:
                 seen = [[i != j for j in range(n)] for i in range(n)]
-                for i in range(n):
-                    xi, yi, row = x[i], y[i], seen[i]
-                    for j in range(n):
-                        if not row[j]:
-                            continue
-                        sx, sy = -ox[i][j], -oy[i][j]
-                        len2 = sx * sx + sy * sy
-                        safe = len2 if len2 > 0 else 1.0
-                        for cx, cy, r2 in slots:
+                for cx, cy, r2, r in slots:
+                    # As neighbors._dense_sight does for many pairs: a segment is at least
+                    # (d_i + d_j - |ij|) / 2 from the centre, so pairs with that clearly above
+                    # the radius are seen; only the others take the exact test.
+                    dc = [
+                        math.sqrt((xi - cx) * (xi - cx) + (yi - cy) * (yi - cy))
+                        for xi, yi in zip(x, y, strict=True)
+                    ]
+                    slack = 1e-9 * (1.0 + abs(cx) + abs(cy) + r + max(dc))
+                    top = 2.0 * r + slack
+                    for i in range(n):
+                        xi, yi, row, dci, di = x[i], y[i], seen[i], dc[i], d[i]
+                        for j in range(n):
+                            if not row[j] or (dci + dc[j]) - di[j] > top:
+                                continue
+                            sx, sy = -ox[i][j], -oy[i][j]
+                            len2 = sx * sx + sy * sy
+                            safe = len2 if len2 > 0 else 1.0
                             t = (sx * (cx - xi) + sy * (cy - yi)) / safe
                             t = min(max(t, 0.0), 1.0)
                             gx = (xi + t * sx) - cx
                             gy = (yi + t * sy) - cy
                             if not gx * gx + gy * gy > r2:
                                 row[j] = False
-                                break
             self._geometry = (ox, oy, d, seen)
         return self._geometry
 
@@ -505,7 +513,7 @@ class SmallTeam:
         slots = []
         for k in range(len(obstacles)):
             cx, cy, r, _ = obstacles.slot(k)
-            slots.append((cx, cy, r * r))
+            slots.append((cx, cy, r * r, r))
         self._sight = (slots, [[i != j for j in range(n)] for i in range(n)])
         self._block = self._fresh = None
 

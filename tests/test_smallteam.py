@@ -101,14 +101,10 @@ def _conditions(exp_file):
 
 
 def test_paper_experiment_conditions_give_the_same_numbers(root):
-    taken = 0
-    for exp, cond in _conditions(root / "experiments" / "paper.yaml"):
-        if cond.labels["marks"] != "4":  # 13 robots and more: the numpy path (tested below)
-            continue
-        scenario, _ = exp.load(cond)
-        _same(scenario, steps=200, expect_small=True)
-        taken += 1
-    assert taken == 18
+    conditions = _conditions(root / "experiments" / "paper.yaml")
+    for exp, cond in conditions:
+        _same(exp.load(cond)[0], steps=150, expect_small=True)
+    assert len(conditions) == 36
 
 
 def test_options_give_the_same_numbers(root, tmp_path):
