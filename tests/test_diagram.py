@@ -662,6 +662,7 @@ def test_docs_diagrams_are_up_to_date(root, tmp_path, monkeypatch, capsys):
     for m in MISSIONS:
         assert Path(f"docs/diagrams/{m}.svg") in outs and Path(f"docs/diagrams/{m}.mmd") in outs
     for cmd, out in zip(cmds, outs, strict=True):
+        assert "--force" in cmd, f"{cmd}: the files exist, so regenerating them needs --force"
         fresh = tmp_path / out.name
         cmd = [*cmd]
         cmd[cmd.index("-o") + 1] = str(fresh)

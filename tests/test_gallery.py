@@ -73,6 +73,7 @@ def test_the_gallery_diagrams_are_current(tmp_path, monkeypatch, capsys):
     assert shown == made and len(made) >= 5
     for cmd in cmds:
         out = ROOT / cmd[cmd.index("-o") + 1]
+        assert "--force" in cmd, f"{cmd}: the files exist, so regenerating them needs --force"
         fresh = tmp_path / out.name
         cmd[cmd.index("-o") + 1] = str(fresh)
         assert main(cmd) == 0, cmd
