@@ -11,8 +11,10 @@ The topics (docs/watching.md says which panels show them):
 - `/vectors` (`pushpull.BehaviorVectors`, only when the run recorded them): for each recorded
   robot, each behaviour's weighted vector and their sum (see pushpull/vectors.py).
 
-Messages are JSON (encoding `json`), described by JSON Schemas (encoding `jsonschema`) named
-after Foxglove's well-known schemas, whose field names they follow. Time: step t is at
+Messages are JSON (encoding `json`), described by JSON Schemas (encoding `jsonschema`). Those
+of `foxglove.SceneUpdate` and `foxglove.PosesInFrame` are Foxglove's own, less their
+descriptions; tests/test_foxglove_schemas.py checks them, and the messages, field by field
+against the definitions the Foxglove SDK ships. Time: step t is at
 t * `step_seconds` seconds (the scenario's `motion.step_seconds`), from 0.
 """
 
@@ -56,8 +58,17 @@ _NUM, _INT, _STR, _BOOL = (
     {"type": "string"},
     {"type": "boolean"},
 )
-_TIME = _obj("time", {"sec": {"type": "integer", "minimum": 0}, "nsec": _INT})
-_DURATION = _obj("duration", {"sec": _INT, "nsec": _INT})
+_INDEX = {"type": "integer", "minimum": 0}
+_NSEC = {"type": "integer", "minimum": 0, "maximum": 999_999_999}
+_TIME = _obj("time", {"sec": {"type": "integer", "minimum": 0}, "nsec": _NSEC})
+_DURATION = _obj("duration", {"sec": _INT, "nsec": _NSEC})
+
+
+def _enum(title: str, names: list[str]) -> dict[str, Any]:
+    """An enumeration as Foxglove's JSON Schemas write one: its values 0, 1, ... by name."""
+    return {"title": title, "oneOf": [{"title": n, "const": i} for i, n in enumerate(names)]}
+
+
 _VEC3 = _obj("foxglove.Vector3", {"x": _NUM, "y": _NUM, "z": _NUM})
 _POINT3 = _obj("foxglove.Point3", {"x": _NUM, "y": _NUM, "z": _NUM})
 _QUAT = _obj("foxglove.Quaternion", {"x": _NUM, "y": _NUM, "z": _NUM, "w": _NUM})
@@ -79,17 +90,49 @@ _CYLINDER = _obj(
     "foxglove.CylinderPrimitive",
     {"pose": _POSE, "size": _VEC3, "bottom_scale": _NUM, "top_scale": _NUM, "color": _COLOR},
 )
+_CUBE = _obj("foxglove.CubePrimitive", {"pose": _POSE, "size": _VEC3, "color": _COLOR})
+_SPHERE = _obj("foxglove.SpherePrimitive", {"pose": _POSE, "size": _VEC3, "color": _COLOR})
+_TRIANGLES = _obj(
+    "foxglove.TriangleListPrimitive",
+    {
+        "pose": _POSE,
+        "points": _arr(_POINT3),
+        "color": _COLOR,
+        "colors": _arr(_COLOR),
+        "indices": _arr(_INDEX),
+    },
+)
+_MODEL = _obj(
+    "foxglove.ModelPrimitive",
+    {
+        "pose": _POSE,
+        "scale": _VEC3,
+        "color": _COLOR,
+        "override_color": _BOOL,
+        "url": _STR,
+        "media_type": _STR,
+        "data": {"type": "string", "contentEncoding": "base64"},
+    },
+)
+_DELETION = _obj(
+    "foxglove.SceneEntityDeletion",
+    {
+        "timestamp": _TIME,
+        "type": _enum("foxglove.SceneEntityDeletionType", ["MATCHING_ID", "ALL"]),
+        "id": _STR,
+    },
+)
 _LINE = _obj(
     "foxglove.LinePrimitive",
     {
-        "type": {"title": "foxglove.LineType", "enum": [0, 1, 2]},  # strip, loop, list
+        "type": _enum("foxglove.LineType", ["LINE_STRIP", "LINE_LOOP", "LINE_LIST"]),
         "pose": _POSE,
         "thickness": _NUM,
         "scale_invariant": _BOOL,
         "points": _arr(_POINT3),
         "color": _COLOR,
         "colors": _arr(_COLOR),
-        "indices": _arr(_INT),
+        "indices": _arr(_INDEX),
     },
 )
 _TEXT = _obj(
@@ -113,13 +156,13 @@ _ENTITY = _obj(
         "frame_locked": _BOOL,
         "metadata": _arr(_KV),
         "arrows": _arr(_ARROW),
-        "cubes": _arr({"type": "object"}),
-        "spheres": _arr({"type": "object"}),
+        "cubes": _arr(_CUBE),
+        "spheres": _arr(_SPHERE),
         "cylinders": _arr(_CYLINDER),
         "lines": _arr(_LINE),
-        "triangles": _arr({"type": "object"}),
+        "triangles": _arr(_TRIANGLES),
         "texts": _arr(_TEXT),
-        "models": _arr({"type": "object"}),
+        "models": _arr(_MODEL),
     },
 )
 _XY = _obj("pushpull.Vector", {"x": _NUM, "y": _NUM, "norm": _NUM})
@@ -138,7 +181,7 @@ SCENE = Topic(
     "foxglove.SceneUpdate",
     _obj(
         "foxglove.SceneUpdate",
-        {"deletions": _arr({"type": "object"}), "entities": _arr(_ENTITY)},
+        {"deletions": _arr(_DELETION), "entities": _arr(_ENTITY)},
     ),
 )
 POSES = Topic(
