@@ -5,6 +5,9 @@ Runs, in turns so that a busy machine slows each alike, --repeats times each:
 - bare Python (`python -c pass`),
 - the import baseline (`python -c "import numpy, yaml, pydantic"`, the libraries validation
   cannot do without),
+- one pydantic model defined and validated after the same imports (the least any validation
+  through pydantic costs: pydantic's first validator imports importlib.metadata, and with it
+  the email package, and scans every installed distribution for pydantic plugins),
 - `pushpull --help`,
 - `pushpull mission validate missions/mark.yaml`,
 
@@ -12,8 +15,9 @@ with byte-code cached as in an installed package (in a temporary PYTHONPYCACHEPR
 checkout is left as it is), and prints the best and the median wall-clock time of each (processor time too: on a shared
 machine it is the steadier figure), then the two targets: `mission validate` within 1.5x the
 import baseline, and `--help` within 0.15 s of bare Python, each with its ratio or difference
-from the best wall-clock times (judged) and from the best processor times. Exits 1 when a
-target is missed.
+from the best wall-clock times (judged) and from the best processor times; and the pydantic
+floor against the import baseline, and `mission validate` against that floor, which say how
+much of the gap is pydantic's and how much pushpull's. Exits 1 when a target is missed.
 
     python benchmarks/startup.py [--repeats 15] [--json]
 """
@@ -35,6 +39,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 VALIDATE_RATIO = 1.5  # mission validate / import baseline, at most
 HELP_OVER_BARE_S = 0.15  # pushpull --help - bare Python, at most
+PYDANTIC_FLOOR = (
+    "import numpy, yaml, pydantic\n"
+    "from pydantic import BaseModel\n"
+    "class M(BaseModel):\n"
+    "    x: int\n"
+    "M(x=1)\n"
+)
 
 
 def _pushpull() -> list[str]:
@@ -51,6 +62,7 @@ def commands() -> dict[str, list[str]]:
     return {
         "bare Python": [py, "-c", "pass"],
         "import numpy, yaml, pydantic": [py, "-c", "import numpy, yaml, pydantic"],
+        "+ one pydantic model validated": [py, "-c", PYDANTIC_FLOOR],
         "pushpull --help": [*pp, "--help"],
         "pushpull mission validate": [*pp, "mission", "validate", "missions/mark.yaml"],
     }
@@ -106,6 +118,11 @@ def targets(t: dict[str, dict[str, float]]) -> dict[str, dict]:
     def over(key: str) -> float:
         return t["pushpull --help"][key] - t["bare Python"][key]
 
+    def share(a: str, b: str, key: str) -> float:
+        return round(t[a][key] / t[b][key], 3)
+
+    floor, base = "+ one pydantic model validated", "import numpy, yaml, pydantic"
+
     return {
         "validate_ratio": {
             "value": round(ratio("best_s"), 3),
@@ -117,6 +134,14 @@ def targets(t: dict[str, dict[str, float]]) -> dict[str, dict]:
             "cpu": round(over("best_cpu_s"), 4),
             "target": HELP_OVER_BARE_S,
         },
+        "pydantic_floor_ratio": {
+            "value": share(floor, base, "best_s"),
+            "cpu": share(floor, base, "best_cpu_s"),
+        },
+        "validate_over_floor_ratio": {
+            "value": share("pushpull mission validate", floor, "best_s"),
+            "cpu": share("pushpull mission validate", floor, "best_cpu_s"),
+        },
     }
 
 
@@ -127,13 +152,13 @@ def main() -> int:
     args = ap.parse_args()
     times = measure(max(1, args.repeats))
     met = targets(times)
-    ok = all(m["value"] <= m["target"] for m in met.values())
+    ok = all(m["value"] <= m["target"] for m in met.values() if "target" in m)
     if args.json:
         print(json.dumps({"times": times, "targets": met, "met": ok, "repeats": args.repeats}))
         return 0 if ok else 1
-    print(f"{'command':<30} {'best s':>8} {'median s':>9} {'best CPU s':>11}")
+    print(f"{'command':<32} {'best s':>8} {'median s':>9} {'best CPU s':>11}")
     for name, t in times.items():
-        print(f"{name:<30} {t['best_s']:>8.3f} {t['median_s']:>9.3f} {t['best_cpu_s']:>11.3f}")
+        print(f"{name:<32} {t['best_s']:>8.3f} {t['median_s']:>9.3f} {t['best_cpu_s']:>11.3f}")
     v, h = met["validate_ratio"], met["help_over_bare_s"]
     print(
         f"mission validate / import baseline: {v['value']:.2f}x wall, {v['cpu']:.2f}x CPU "
@@ -142,6 +167,15 @@ def main() -> int:
     print(
         f"--help - bare Python: {h['value']:.3f} s wall, {h['cpu']:.3f} s CPU "
         f"(target <= {h['target']} s) " + ("met" if h["value"] <= h["target"] else "MISSED")
+    )
+    f, o = met["pydantic_floor_ratio"], met["validate_over_floor_ratio"]
+    print(
+        f"one pydantic model validated / import baseline: {f['value']:.2f}x wall, "
+        f"{f['cpu']:.2f}x CPU (pydantic's share: no validation through it starts quicker)"
+    )
+    print(
+        f"mission validate / one pydantic model validated: {o['value']:.2f}x wall, "
+        f"{o['cpu']:.2f}x CPU (pushpull's share)"
     )
     return 0 if ok else 1
 

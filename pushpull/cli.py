@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 from pushpull.cliargs import (
@@ -19,8 +20,10 @@ from pushpull.errors import SpecError
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    from pushpull.compile import compile_team
     from pushpull.spec import load_mission, load_scenario
+
+    if args.kind == "scenario" or getattr(args, "scenario", None):
+        from pushpull.compile import compile_team
 
     bad = 0
     seen: set = set()
@@ -323,11 +326,7 @@ def _validate_parser(sub, kind: str, help: str) -> None:
     val.set_defaults(func=cmd_validate, kind=kind)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = Parser(prog="pushpull", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
-
-    mission = sub.add_parser("mission", help="run or check mission files")
+def _mission_command(mission: argparse.ArgumentParser) -> None:
     msub = mission.add_subparsers(dest="action", required=True)
     run = msub.add_parser("run", help="run a role's mission inside a scenario")
     run.add_argument("mission", help="the mission file (its role must be in the scenario's team)")
@@ -390,12 +389,14 @@ def build_parser() -> argparse.ArgumentParser:
     _validate_parser(msub, "mission", "check mission files and the assemblages they use")
     _diagram_parser(msub, "mission")
 
-    scenario = sub.add_parser("scenario", help="check scenario files")
+
+def _scenario_command(scenario: argparse.ArgumentParser) -> None:
     ssub = scenario.add_subparsers(dest="action", required=True)
     _validate_parser(ssub, "scenario", "check scenarios, their missions and assemblages")
     _diagram_parser(ssub, "scenario")
 
-    trace = sub.add_parser("trace", help="figures and animations of a run written by --out")
+
+def _trace_command(trace: argparse.ArgumentParser) -> None:
     tsub = trace.add_subparsers(dest="action", required=True)
     where = (
         "a run folder written by 'mission run --out DIR', its trace.csv, or a recording "
@@ -428,26 +429,58 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_trace_compare(tsub)
 
-    schema = sub.add_parser("schema", help="print the JSON Schema of a file format")
+
+def _schema_command(schema: argparse.ArgumentParser) -> None:
     schema.add_argument("kind", choices=["mission", "assemblage", "scenario", "experiment"])
     schema.set_defaults(func=cmd_schema)
 
-    from pushpull.robotarium.command import add_parser as add_robotarium
 
-    add_robotarium(sub)
+def _robotarium_command(p: argparse.ArgumentParser) -> None:
+    from pushpull.robotarium.command import add_commands
 
+    add_commands(p)
+
+
+def _behaviors_command(p: argparse.ArgumentParser) -> None:
     from pushpull.plugins import add_commands
 
-    add_commands(sub)
+    add_commands(p)
 
-    from pushpull.experiment.cli import add_commands as add_experiment
 
-    add_experiment(sub)
+def _experiment_command(p: argparse.ArgumentParser) -> None:
+    from pushpull.experiment.cli import add_commands
+
+    add_commands(p)
+
+
+#: Each command: its line in `pushpull --help`, and what adds its arguments.
+COMMANDS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None]]] = {
+    "mission": ("run or check mission files", _mission_command),
+    "scenario": ("check scenario files", _scenario_command),
+    "trace": ("figures and animations of a run written by --out", _trace_command),
+    "schema": ("print the JSON Schema of a file format", _schema_command),
+    "robotarium": ("the Georgia Tech Robotarium: export a submission", _robotarium_command),
+    "behaviors": ("list installed behaviours and triggers, or show one", _behaviors_command),
+    "experiment": ("run factor-grid experiments and report on them", _experiment_command),
+}
+
+
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The `pushpull` parser. With `only`, every command is listed but only that one gets its
+    arguments, so that a command starts without building (and importing) the others'."""
+    parser = Parser(prog="pushpull", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    for name, (line, add) in COMMANDS.items():
+        p = sub.add_parser(name, help=line)
+        if only is None or name == only:
+            add(p)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    command = next((a for a in argv if not a.startswith("-")), "")
+    args = build_parser(only=command).parse_args(argv)
     try:
         if args.command in ("mission", "scenario"):
             from pushpull.plugins import warn_problems

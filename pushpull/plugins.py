@@ -197,9 +197,8 @@ def _show_text(e: Entry) -> str:
     return "\n".join(ln.rstrip() for ln in lines)
 
 
-def add_commands(sub: argparse._SubParsersAction) -> None:
-    """Add `behaviors list` and `behaviors show` to the `pushpull` command."""
-    beh = sub.add_parser("behaviors", help="list installed behaviours and triggers, or show one")
+def add_commands(beh: argparse.ArgumentParser) -> None:
+    """Add `list` and `show` to the `pushpull behaviors` command's parser."""
     bsub = beh.add_subparsers(dest="action", required=True)
     lst = bsub.add_parser("list", help="every behaviour and trigger, with provider and version")
     lst.add_argument("--json", action="store_true", help="print one JSON object")

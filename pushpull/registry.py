@@ -13,18 +13,21 @@ is an error naming both.
 
 from __future__ import annotations
 
-import importlib.metadata as md
 import os
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import cache
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pydantic import BaseModel
 
 from pushpull import DISTRIBUTION
+from pushpull.entrypoints import EntryPoint, entry_points, from_metadata
 from pushpull.errors import did_you_mean
+
+if TYPE_CHECKING:
+    import importlib.metadata as md
 
 GROUPS = {"behavior": "pushpull.behaviors", "trigger": "pushpull.triggers"}
 KINDS = tuple(GROUPS)
@@ -166,23 +169,17 @@ class Registry:
         PUSHPULL_DISABLE_PLUGINS, names separated by commas) are not imported at all; pushpull
         itself cannot be disabled.
         """
-        eps = md.entry_points() if eps is None else eps
+        installed = (
+            entry_points(GROUPS.values()) if eps is None else from_metadata(GROUPS.values(), eps)
+        )
         off = disabled_distributions(disable)
-        names: dict[int, tuple[str, str]] = {}  # id(distribution) -> (name, version)
-
-        def dist_of(ep: md.EntryPoint) -> tuple[str, str]:
-            # Each look-up of a distribution's metadata parses its METADATA file: once each.
-            dist = getattr(ep, "dist", None)
-            if id(dist) not in names:
-                names[id(dist)] = _dist(dist)
-            return names[id(dist)]
-
         added = 0
         for kind, group in GROUPS.items():
             offers: dict[str, list[Entry]] = {}
             declared_by_pushpull: set[str] = set()
-            for ep in sorted(eps.select(group=group), key=lambda e: (e.name, dist_of(e)[0])):
-                provider, version = dist_of(ep)
+            mine = [ep for ep in installed if ep.group == group]
+            for ep in sorted(mine, key=lambda e: (e.name, e.provider)):
+                provider, version = ep.provider, ep.version
                 if _normalized(provider) == _normalized(DISTRIBUTION):
                     declared_by_pushpull.add(ep.name)
                 elif _normalized(provider) in off:
@@ -197,8 +194,8 @@ class Registry:
                     offers.setdefault(entry.name, []).append(entry)
             for obj in _builtins(kind):
                 if obj.name not in declared_by_pushpull:
-                    ep = md.EntryPoint(obj.name, _source(obj), group)
-                    entry = self._load_one(kind, ep, DISTRIBUTION, _own_version(), lambda o=obj: o)
+                    ep = EntryPoint(obj.name, _source(obj), group, DISTRIBUTION, _own_version())
+                    entry = self._load_one(kind, ep, DISTRIBUTION, ep.version, lambda o=obj: o)
                     if entry is not None:
                         offers.setdefault(obj.name, []).append(entry)
             table = self._table(kind)
@@ -216,7 +213,7 @@ class Registry:
                     )
         return added
 
-    def _load_one(self, kind: str, ep: md.EntryPoint, provider: str, version: str, load):
+    def _load_one(self, kind: str, ep: EntryPoint, provider: str, version: str, load):
         """The checked entry for one entry point, or None (and a recorded problem)."""
 
         def fail(cause: str) -> None:
@@ -255,19 +252,13 @@ class Registry:
         )
 
 
-def _dist(dist: md.Distribution | None) -> tuple[str, str]:
-    """The name and version of `dist`, from one reading of its metadata."""
-    if dist is None:
-        return "(unknown distribution)", ""
-    meta = dist.metadata
-    return meta["Name"] or dist.name, meta["Version"] or ""
-
-
 def _source(obj: Any) -> str:
     return f"{obj.__module__}:{obj.__qualname__}"
 
 
 def _own_version() -> str:
+    import importlib.metadata as md
+
     try:
         return md.version(DISTRIBUTION)
     except md.PackageNotFoundError:

@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import copy
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from pushpull.behaviors.base import BindError, Bound, NoParams
 from pushpull.errors import did_you_mean
-from pushpull.world import Percepts, World
+
+if TYPE_CHECKING:  # annotations only: validation need not import the world
+    from pushpull.world import Percepts, World
 
 
 class Trigger(Bound):

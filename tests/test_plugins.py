@@ -613,3 +613,47 @@ def test_an_entry_point_clashing_with_a_registered_class_unregisters_both(fake_d
     reg.load_entry_points()
     assert "Spin" not in reg.behaviors
     assert "my-notebook 0" in str(reg.problems[0]) and "late-spin 1.0" in str(reg.problems[0])
+
+
+# --- reading entry points without importlib.metadata --------------------------------------------
+def _as_read(eps) -> list[tuple[str, str, str, str, str]]:
+    return sorted((e.group, e.name, e.value, e.provider, e.version) for e in eps)
+
+
+def test_entry_points_are_read_as_importlib_metadata_reads_them(fake_dist, tmp_path, monkeypatch):
+    from pushpull.entrypoints import entry_points, from_metadata
+    from pushpull.registry import GROUPS
+
+    fake_dist("pushpull-spin", "1.2.3", {"pushpull.behaviors": {"Spin": "spin_plugin:Spin"}})
+    fake_dist("Odd.Name", "2", {"pushpull.triggers": {"odd": "odd_mod:Odd"}, "other": {"x": "y"}})
+    # The same distribution again, later on sys.path: importlib.metadata sees only the first.
+    later = tmp_path / "later"
+    info = later / "pushpull_spin-9.0.dist-info"
+    info.mkdir(parents=True)
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: pushpull-spin\nVersion: 9.0\n")
+    (info / "entry_points.txt").write_text("[pushpull.behaviors]\nShadow = shadow:Shadow\n")
+    # An egg-info (a source checkout on sys.path): PKG-INFO instead of METADATA.
+    egg = tmp_path / "site" / "eggy.egg-info"
+    egg.mkdir()
+    (egg / "PKG-INFO").write_text("Metadata-Version: 1.0\nName: eggy\nVersion: 0.5\n\nbody\n")
+    (egg / "entry_points.txt").write_text("# note\n[pushpull.behaviors]\n Egg = eggy:Egg \n")
+    monkeypatch.syspath_prepend(str(later))
+    monkeypatch.syspath_prepend(str(tmp_path / "site"))
+    got = _as_read(entry_points(GROUPS.values()))
+    assert got == _as_read(from_metadata(GROUPS.values()))
+    assert ("pushpull.behaviors", "Egg", "eggy:Egg", "eggy", "0.5") in got
+    assert ("pushpull.triggers", "odd", "odd_mod:Odd", "Odd.Name", "2") in got
+    assert not [e for e in got if e[1] == "Shadow"]
+
+
+def test_distributions_in_a_zip_on_sys_path_are_found_too(tmp_path, monkeypatch):
+    import zipfile
+
+    from pushpull.entrypoints import entry_points
+
+    archive = tmp_path / "plugins.zip"
+    with zipfile.ZipFile(archive, "w") as z:
+        z.writestr("zipped-1.0.dist-info/METADATA", "Metadata-Version: 2.1\nName: zipped\n")
+        z.writestr("zipped-1.0.dist-info/entry_points.txt", "[pushpull.behaviors]\nZ = zm:Z\n")
+    monkeypatch.syspath_prepend(str(archive))
+    assert ("Z", "zipped") in {(e.name, e.provider) for e in entry_points(["pushpull.behaviors"])}

@@ -52,6 +52,36 @@ def test_mission_validate_imports_no_library_it_does_not_use():
     mods = _imported_by(["mission", "validate", "missions/mark.yaml"])
     assert {"pushpull.spec", "numpy", "yaml"} <= mods
     assert not set(HEAVY) & mods
+    assert "pushpull.compile" not in mods  # a mission alone is not compiled
+
+
+def test_builtin_behaviours_are_checked_without_the_world(monkeypatch):
+    # The example plugin imports pushpull.world itself; pushpull's own behaviours do not.
+    monkeypatch.setenv("PUSHPULL_DISABLE_PLUGINS", "pushpull-herding")
+    mods = _imported_by(["mission", "validate", "missions/mark.yaml"])
+    assert not {"pushpull.compile", "pushpull.world", "pushpull.neighbors"} & mods
+
+
+def test_plugins_are_found_without_importlib_metadata(monkeypatch):
+    # It scans every installed distribution; pushpull reads the same files itself.
+    import importlib.metadata as md
+
+    from pydantic import BaseModel
+
+    from pushpull.registry import Registry
+
+    class Any(BaseModel):  # pydantic looks up its own plugins once, at its first validator
+        x: int
+
+    Any(x=1)
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("importlib.metadata.entry_points was called")
+
+    monkeypatch.setattr(md, "entry_points", refuse)
+    reg = Registry()
+    reg.load_entry_points()
+    assert "Repel" in reg.behaviors and "Cohesion" in reg.behaviors and not reg.problems
 
 
 def test_scenario_validate_imports_no_library_it_does_not_use():

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
 from pushpull.errors import did_you_mean
-from pushpull.world import Percepts, Region, World
+
+if TYPE_CHECKING:  # annotations only: validation need not import the world
+    from pushpull.world import Percepts, Region, World
 
 EPS = 1e-9
 

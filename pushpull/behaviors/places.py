@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from pushpull.behaviors.base import EPS, Behavior, unit
-from pushpull.world import Percepts
+
+if TYPE_CHECKING:  # annotations only: validation need not import the world
+    from pushpull.world import Percepts
 
 
 class StayNearParams(BaseModel):

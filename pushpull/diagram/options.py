@@ -6,10 +6,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from pushpull.diagram.geometry import Style
-
 if TYPE_CHECKING:
     import networkx as nx
+
+    from pushpull.diagram.geometry import Style
 
 FORMATS = {
     ".svg": "svg",
@@ -42,6 +42,8 @@ class Options:
     look: Any = None  # the pushpull.style.Style for `colors` (None: the default)
 
     def style(self) -> Style:
+        from pushpull.diagram.geometry import Style
+
         return Style(
             font=self.font,
             size=self.font_size,

@@ -203,9 +203,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_commands(sub: argparse._SubParsersAction) -> None:
-    """Add `experiment validate`, `experiment run`, `experiment report` and `calibrate`."""
-    exp = sub.add_parser("experiment", help="run factor-grid experiments and report on them")
+def add_commands(exp: argparse.ArgumentParser) -> None:
+    """Add `validate`, `run`, `report` and `calibrate` to the `pushpull experiment` parser."""
     esub = exp.add_subparsers(dest="action", required=True)
 
     val = esub.add_parser("validate", help="check experiment files and every condition")

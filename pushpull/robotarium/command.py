@@ -36,9 +36,8 @@ def cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_parser(sub) -> None:
-    """Add `robotarium export` to the top-level subparsers."""
-    rob = sub.add_parser("robotarium", help="the Georgia Tech Robotarium: export a submission")
+def add_commands(rob: argparse.ArgumentParser) -> None:
+    """Add `export` to the `pushpull robotarium` command's parser."""
     rsub = rob.add_subparsers(dest="action", required=True)
     exp = rsub.add_parser(
         "export", help="write a self-contained main.py (and README.md) to submit to the Robotarium"
