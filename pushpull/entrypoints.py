@@ -164,4 +164,4 @@ def distribution_name(dist: Any) -> tuple[str, str]:
     if dist is None:
         return "(unknown distribution)", ""
     meta = dist.metadata
-    return meta["Name"] or dist.name, meta["Version"] or ""
+    return meta.get("Name") or "(unknown distribution)", meta.get("Version") or ""
