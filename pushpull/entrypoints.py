@@ -56,7 +56,12 @@ def _normalize(name: str) -> str:
 def _plain() -> bool:
     """Whether every distribution lies in a `*-info` folder of a `sys.path` folder."""
     for finder in sys.meta_path:
-        if finder is not importlib.machinery.PathFinder and hasattr(finder, "find_distributions"):
+        # The importlib_metadata backport's finder searches sys.path as the standard one does.
+        same = finder is importlib.machinery.PathFinder or (
+            type(finder).__module__ == "importlib_metadata"
+            and type(finder).__name__ == "MetadataPathFinder"
+        )
+        if not same and hasattr(finder, "find_distributions"):
             return False
     for root in sys.path:
         path = root or "."

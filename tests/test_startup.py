@@ -62,26 +62,25 @@ def test_builtin_behaviours_are_checked_without_the_world(monkeypatch):
     assert not {"pushpull.compile", "pushpull.world", "pushpull.neighbors"} & mods
 
 
-def test_plugins_are_found_without_importlib_metadata(monkeypatch):
-    # It scans every installed distribution; pushpull reads the same files itself.
-    import importlib.metadata as md
-
-    from pydantic import BaseModel
-
-    from pushpull.registry import Registry
-
-    class Any(BaseModel):  # pydantic looks up its own plugins once, at its first validator
-        x: int
-
-    Any(x=1)
-
-    def refuse(*args, **kwargs):
-        raise AssertionError("importlib.metadata.entry_points was called")
-
-    monkeypatch.setattr(md, "entry_points", refuse)
-    reg = Registry()
-    reg.load_entry_points()
-    assert "Repel" in reg.behaviors and "Cohesion" in reg.behaviors and not reg.problems
+def test_plugins_are_found_without_importlib_metadata():
+    # It scans every installed distribution; pushpull reads the same files itself. (pydantic
+    # looks up its own plugins with it, once, at its first validator: made first here.)
+    code = (
+        "import importlib.metadata as md\n"
+        "from pydantic import BaseModel\n"
+        "class Any(BaseModel):\n"
+        "    x: int\n"
+        "Any(x=1)\n"
+        "def refuse(*args, **kwargs):\n"
+        "    raise AssertionError('importlib.metadata.entry_points was called')\n"
+        "md.entry_points = refuse\n"
+        "from pushpull.registry import Registry\n"
+        "reg = Registry()\n"
+        "reg.load_entry_points()\n"
+        "assert 'Repel' in reg.behaviors and 'Cohesion' in reg.behaviors, reg.behaviors\n"
+        "assert not reg.problems, reg.problems\n"
+    )
+    subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True)
 
 
 def test_scenario_validate_imports_no_library_it_does_not_use():
