@@ -302,3 +302,23 @@ def test_svg_text_is_text_in_the_named_font(missions, teams):
             assert family.split(",")[0].strip(" '\"") == o.font
         assert not list(root.iter(f"{ns}use"))  # glyphs drawn as paths would be <use>d
         assert b"glyph" not in data.lower()
+
+
+def test_circular_team_panels_are_as_tall_as_their_content(teams):
+    """Side by side, each circular panel holds its role's figure and the role's name, with no
+    room to spare (the layered view levels ranks across panels instead)."""
+    from pushpull.diagram.layout import PANEL_PAD
+
+    d = draw(teams["scenarios/gallery/relay.yaml"], Options(layout="circular"))
+    for panel in d.panels:
+        role = panel.title.lines[0]
+        inside = [n for n in d.nodes.values() if n.id.startswith(f"{role}.")]
+        ids = {n.id for n in inside}
+        ys = [y for n in inside for y in (n.rect[1], n.rect[3])]
+        for e in d.edges:
+            if e.kind != "watch" and e.target in ids:
+                ys += [p[1] for p in e.points(8)]
+                if e.label is not None:
+                    ys += [e.label.rect[1], e.label.rect[3]]
+        spare = (panel.rect[3] - panel.rect[1]) - (max(ys) - min(ys))
+        assert spare <= 2 * PANEL_PAD + panel.title.h + 2 + 2 * d.margin + 0.5, role

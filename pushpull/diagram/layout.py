@@ -695,9 +695,9 @@ def _circular_at(g: nx.DiGraph, style: Style, radius: float) -> Drawing:
         lab = e.label
         assert lab is not None
         spot = None
-        for t in (0.5, 0.4, 0.6, 0.3, 0.7, 0.22, 0.78):
+        for t in (0.5, 0.4, 0.6, 0.3, 0.7, 0.22, 0.78, 0.15, 0.85):
             for sgn in (side, -side):
-                for extra in (0.0, 6.0):
+                for extra in (0.0, 6.0, 12.0):
                     x, y = bezier(seg, t)
                     tx, ty = _tangent(seg, t)
                     nx_, ny_ = ty * sgn, -tx * sgn
@@ -809,7 +809,7 @@ def team(g: nx.DiGraph, style: Style, layout: str = "layered", direction: str = 
     for role, d in parts:
         head = make_label([role], style, style.size, "bold")
         x0, y0, x1, y1 = d.bounds()
-        if not stacked:
+        if layout == "layered" and not stacked:  # ranks levelled across the panels
             y1 = top
         w = max(x1 - x0, head.w) + 2 * PANEL_PAD
         hgt = (y1 - y0) + 2 * PANEL_PAD + head.h + 2
@@ -884,11 +884,23 @@ def _watch_link(watched: NodeShape, target: EdgeShape, d: Drawing) -> EdgeShape:
                 seg = (start, add(start, normal, out * dist), add(end, u, into * dist), end)
                 e = EdgeShape(target.source, watched.id, [seg], None, kind="watch", to_label=key)
                 cost = 100.0 * _link_conflicts(e, d) + 10.0 * _crossings_with(e, lines)
+                cost += 20.0 * _leaves(e, d)
                 cost += _length(seg) / 1000.0 + _turning(seg) / 20.0  # short and gentle
                 if cost < best_cost:
                     best, best_cost = e, cost
     assert best is not None
     return best
+
+
+def _leaves(e: EdgeShape, d: Drawing) -> bool:
+    """Whether a link strays beyond the panels (over the figure's edge)."""
+    if not d.panels:
+        return False
+    x0 = min(p.rect[0] for p in d.panels)
+    y0 = min(p.rect[1] for p in d.panels)
+    x1 = max(p.rect[2] for p in d.panels)
+    y1 = max(p.rect[3] for p in d.panels)
+    return any(not (x0 <= x <= x1 and y0 <= y <= y1) for x, y in e.points(8))
 
 
 def _length(seg: Seg) -> float:
@@ -926,7 +938,7 @@ def _segments_cross(p: Pt, q: Pt, a: Pt, b: Pt) -> bool:
 
 def _link_conflicts(e: EdgeShape, d: Drawing) -> int:
     """How many states a link crosses (its own state anywhere before its tip) and how many
-    labels other than its own it passes within `CLEAR` of."""
+    labels other than its own (panel titles included) it passes within `CLEAR` of."""
     pts = e.points()
     n = sum(
         1
@@ -934,8 +946,8 @@ def _link_conflicts(e: EdgeShape, d: Drawing) -> int:
         if (s.id != e.target and any(s.contains(p, 1.0) for p in pts))
         or (s.id == e.target and any(s.contains(p) for p in pts[:-3]))
     )
-    for k, lab in d.labels():
-        if k == e.to_label or k.startswith("panel"):
+    for k, lab in d.labels():  # a panel's title too
+        if k == e.to_label:
             continue
         r = lab.rect
         pad = CLEAR
