@@ -164,14 +164,8 @@ class Step:
         if self._geometry is None:
             x, y = self.x, self.y
             n = len(x)
-            ox = [[xi - xj for xj in x] for xi in x]
-            oy = [[yi - yj for yj in y] for yi in y]
-            d = [[0.0] * n for _ in range(n)]  # symmetric: (-a) * (-a) is a * a
-            for i in range(n):
-                oxi, oyi, di = ox[i], oy[i], d[i]
-                for j in range(i + 1, n):
-                    a, b = oxi[j], oyi[j]
-                    di[j] = d[j][i] = math.sqrt(a * a + b * b)
+            parts = neighbors._components(self.pos)  # the numpy path's own (a few calls)
+            ox, oy, d = (a[0].tolist() for a in parts)
             slots = self.slots
             if not slots:
                 seen = self.everyone  # nobody hidden; never written to
@@ -492,9 +486,10 @@ class SmallTeam:
             for k, role in enumerate(self.team.roles)
             if role.agents.stop > role.agents.start
         ]
+        kernels = self._behavior
         self._plans = [
             [
-                (a, list(active), stateful, columns)
+                (a, [(g, b, kernels.get(id(b))) for g, b in active], stateful, columns)
                 for a, ((active, stateful), columns) in enumerate(zip(terms, cols, strict=True))
             ]
             for terms, cols in zip(self.runtime._terms, self.runtime._columns, strict=True)
@@ -624,6 +619,9 @@ class SmallTeam:
         rt = self.runtime
         tap = rt._tap
         out = [(0.0, 0.0)] * self.n
+        velocity = [(0.0, 0.0)] * self.n
+        normalize, speed, max_speed = self._motion
+        sqrt = math.sqrt
         check = 0.0  # stays zero while every sum is finite
         for lo, plan in self._plan(states):
             done: dict[int, list] = {}
@@ -633,20 +631,30 @@ class SmallTeam:
                         self._compute(beh, s)
                     continue
                 vecs = []
-                for gain, beh in terms:
+                for gain, beh, kernel in terms:
                     vec = done.get(id(beh))
                     if vec is None:
-                        vec = done[id(beh)] = self._compute(beh, s)
+                        vec = kernel(beh, s) if kernel else beh(s.percepts)[0].tolist()
+                        done[id(beh)] = vec
                     vecs.append((gain, vec))
                 # gain * v is v itself for a gain of 1, as the numpy path's `vec if gain == 1`.
                 for i in rows:
-                    tx = ty = 0.0
+                    vx = vy = 0.0
                     for gain, vec in vecs:
                         v = vec[i]
-                        tx += gain * v[0]
-                        ty += gain * v[1]
-                    out[lo + i] = (tx, ty)
-                    check += tx * 0.0 + ty * 0.0
+                        vx += gain * v[0]
+                        vy += gain * v[1]
+                    out[lo + i] = (vx, vy)
+                    check += vx * 0.0 + vy * 0.0
+                    # to_velocity
+                    norm = sqrt(vx * vx + vy * vy)
+                    safe = norm if norm > 0 else 1.0
+                    if normalize:
+                        scale = max_speed / safe if norm > 0 else 0.0
+                    else:
+                        scale = max_speed / (speed * safe) if speed * norm > max_speed else 1.0
+                        scale = scale * speed
+                    velocity[lo + i] = (vx * scale, vy * scale)
                 if tap is not None:  # recording: each term where this assemblage runs
                     for i in rows:
                         for (gain, vec), col in zip(vecs, columns, strict=True):
@@ -656,17 +664,6 @@ class SmallTeam:
 
             rt._blame(s.percepts, np.array([states]))  # names the behaviour
             raise BehaviorFailure(f"the summed vectors are not finite at step {s.step}")
-        normalize, speed, max_speed = self._motion
-        velocity = []
-        for vx, vy in out:  # to_velocity
-            norm = math.sqrt(vx * vx + vy * vy)
-            safe = norm if norm > 0 else 1.0
-            if normalize:
-                scale = max_speed / safe if norm > 0 else 0.0
-            else:
-                scale = max_speed / (speed * safe) if speed * norm > max_speed else 1.0
-                scale = scale * speed
-            velocity.append((vx * scale, vy * scale))
         return out, np.array(velocity).reshape(1, self.n, 2)
 
 
