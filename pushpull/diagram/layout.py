@@ -414,7 +414,7 @@ def layered(
     for n in [initial, *g.nodes]:
         visit(verts[n])
     _order(ranks)
-    around = _around(chains, ranks, out=-loop_side)
+    around = _around(chains, ranks, -loop_side, set(loops))
     outside = {id(c.label): side for c, side in around if c.label is not None}
 
     # label sides: one side by default; the two chains of a two-way transition face apart
@@ -519,13 +519,16 @@ def layered(
         tries += [(False, False, 0.2), (False, False, 0.8)]
         if not any(x.kind == "dummy" for x in c.verts):
             tries = [t for t in tries if not t[0]]
+        best, best_n = None, math.inf
         for t in tries:
             e.segs = route(c, *t)
-            # clear of other labels by more than its own label is of it
-            if not _line_conflicts(e, d, CLEAR + LABEL_MARGIN):
+            # clear of other labels by more than its own label is of it; else the least bad
+            n = _line_conflicts(e, d, CLEAR + LABEL_MARGIN)
+            if n < best_n:
+                best, best_n = e.segs, n
+            if n == 0:
                 break
-        else:
-            e.segs = route(c, *tries[0])
+        e.segs = best
     return d
 
 
@@ -566,11 +569,14 @@ def _quad(p0: Pt, q: Pt, p2: Pt) -> Seg:
     return (p0, lerp(p0, q, 2 / 3), lerp(p2, q, 2 / 3), p2)
 
 
-def _around(chains: list[_Chain], ranks: list[list[_V]], out: int) -> list[tuple[_Chain, int]]:
+def _around(
+    chains: list[_Chain], ranks: list[list[_V]], out: int, looped: set[str]
+) -> list[tuple[_Chain, int]]:
     """Send each long back edge (one that passes a rank of states) round the drawing: its
     vertices go to one end of their ranks, shorter ones inside longer ones. The end is the one
-    nearer its two states (fewest vertices between them and it), `out` on a tie (+1 the far
-    end of the order axis, -1 the near). Returns the chains with their ends, innermost first."""
+    nearer its two states (fewest vertices between them and it, a self-loop of either state
+    counting ten on the loops' side, -`out`), `out` on a tie (+1 the far end of the order axis,
+    -1 the near). Returns the chains with their ends, innermost first."""
     long = [c for c in chains if c.reversed and c.verts[-1].rank - c.verts[0].rank > 2]
     long.sort(key=lambda c: (c.verts[-1].rank - c.verts[0].rank, c.verts[0].rank))
     around = []
@@ -578,6 +584,11 @@ def _around(chains: list[_Chain], ranks: list[list[_V]], out: int) -> list[tuple
         ends = (c.verts[0], c.verts[-1])
         before = sum(ranks[v.rank].index(v) for v in ends)
         after = sum(len(ranks[v.rank]) - 1 - ranks[v.rank].index(v) for v in ends)
+        loops = 10 * sum(v.key in looped for v in ends)
+        if out > 0:
+            before += loops
+        else:
+            after += loops
         side = out if before == after else (1 if after < before else -1)
         around.append((c, side))
         for x in c.verts[1:-1]:
@@ -741,21 +752,22 @@ def _label_conflicts(lab: Label, d: Drawing, placed: list[Label], own: EdgeShape
     return False
 
 
-def _line_conflicts(e: EdgeShape, d: Drawing, clear: float = 1.0) -> bool:
-    """Whether the line runs through a state (other than its ends) or within `clear` of any
-    other line's label."""
+def _line_conflicts(e: EdgeShape, d: Drawing, clear: float = 1.0) -> int:
+    """How many states (other than its ends) the line runs through and how many other lines'
+    labels it comes within `clear` of (0: none)."""
     pts = e.points()
-    for n in d.nodes.values():
-        if n.id not in (e.source, e.target) and any(n.contains(p, 1.0) for p in pts):
-            return True
+    n = sum(
+        1
+        for s in d.nodes.values()
+        if s.id not in (e.source, e.target) and any(s.contains(p, 1.0) for p in pts)
+    )
     for o in d.edges:
         if o.label is not None and o is not e and any(o.label.lines):
             r = o.label.rect
-            if any(
+            n += any(
                 r[0] - clear < x < r[2] + clear and r[1] - clear < y < r[3] + clear for x, y in pts
-            ):
-                return True
-    return False
+            )
+    return n
 
 
 LAYOUT_FUNCS = {"layered": layered, "circular": circular}
