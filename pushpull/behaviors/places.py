@@ -120,7 +120,7 @@ def _magnitude(d: np.ndarray, r: float, top: float, inside: float) -> np.ndarray
 
 
 class SwirlObstacleParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
     sphere: float = Field(gt=0, description="the zone beyond radius + margin where it acts (m)")
     margin: float = Field(default=0.0, ge=0, description="safety margin added to the radius (m)")
     inside: float = Field(
