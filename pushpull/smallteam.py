@@ -25,7 +25,7 @@ compares positions, states, transitions, recorded vectors and results at every s
 from __future__ import annotations
 
 import hashlib
-import inspect
+import linecache
 import math
 import os
 from functools import cache
@@ -83,17 +83,31 @@ _USES: dict[type, tuple] = {
 }
 
 
+def _source(fn) -> str:
+    """The source lines of a function ("" when they cannot be read: its kernel is then off),
+    found from its code object (inspect.getsource tokenizes, a hundred times slower)."""
+    code = fn.__code__
+    lines = linecache.getlines(code.co_filename)
+    return "".join(lines[code.co_firstlineno - 1 : _last_line(code)])
+
+
+def _last_line(code) -> int:
+    ends = [end for _, end, _, _ in code.co_positions() if end]
+    ends.extend(_last_line(c) for c in code.co_consts if hasattr(c, "co_positions"))
+    return max(ends, default=code.co_firstlineno)
+
+
 @cache
 def fingerprint(cls: type) -> str:
     """A short hash of the code a kernel repeats for `cls`: its methods, its parameters'
     names, types and defaults, the helpers they call, and the dense line of sight."""
-    parts = [_params_shape(cls), repr(EPS), inspect.getsource(neighbors._dense_sight)]
-    parts.append(inspect.getsource(neighbors._hide))
+    parts = [_params_shape(cls), repr(EPS), _source(neighbors._dense_sight)]
+    parts.append(_source(neighbors._hide))
     for name in ("__init__", "__call__", "contributes", "reset"):
         fn = cls.__dict__.get(name)
         if fn is not None:
-            parts.append(inspect.getsource(fn))
-    parts.extend(inspect.getsource(fn) for fn in _USES.get(cls, ()))
+            parts.append(_source(fn))
+    parts.extend(_source(fn) for fn in _USES.get(cls, ()))
     return hashlib.sha256("\n".join(parts).encode()).hexdigest()[:16]
 
 
@@ -101,7 +115,7 @@ def fingerprint(cls: type) -> str:
 FINGERPRINTS: dict[type, str] = {
     social.Repel: "8e3a5ba1b0ba5d05",
     social.FollowShill: "f17ae49b480fcf32",
-    social.Pursue: "aa0c56256bbb7296",
+    social.Pursue: "c985aad545b3c3fe",
     places.StayNear: "4b667d7b4dd5dd10",
     places.GoToGoal: "1e21ea7afad689e2",
     places.AvoidObstacle: "6ce5376e0b66a570",

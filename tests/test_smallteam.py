@@ -266,3 +266,19 @@ def test_a_non_finite_behaviour_is_named(root, monkeypatch):
     assert rt._small is not None
     with pytest.raises(BehaviorFailure, match="behaviour Repel"):
         rt.run(3)
+
+
+def test_a_kernel_whose_code_cannot_be_read_is_off(root, monkeypatch):
+    """Without the source files (a frozen install) nothing can be checked: every behaviour is
+    computed by its own code, with the same numbers."""
+    smallteam.fingerprint.cache_clear()
+    monkeypatch.setattr(smallteam.linecache, "getlines", lambda *a, **k: [])
+    try:
+        assert all(smallteam.fingerprint(c) != w for c, w in smallteam.FINGERPRINTS.items())
+        scenario = load_scenario(root / "scenarios" / "default.yaml")
+        rt, fast = _run(scenario, True, steps=120)
+        assert rt._small._behavior == {}
+    finally:
+        smallteam.fingerprint.cache_clear()
+    _, ref = _run(scenario, False, steps=120)
+    assert fast.trace_pos.tobytes() == ref.trace_pos.tobytes()
