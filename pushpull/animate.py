@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -239,6 +240,18 @@ class Animator:
         self.fig.clear()
 
 
+def _partial(out: Path) -> Path:
+    """A new file beside `out` to write into and rename when complete: its own name, so that
+    neither a file of the user's nor another run's partial file is ever replaced."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, name = tempfile.mkstemp(
+        dir=out.parent, prefix=f".{out.stem}.", suffix=f".partial{out.suffix}"
+    )
+    os.close(fd)
+    os.chmod(name, 0o644)  # as any other file written (mkstemp's own is private)
+    return Path(name)
+
+
 def _write_gif(frames, out: Path, fps: int, swatch: np.ndarray) -> None:
     """Write frames to a looping GIF with Pillow, one frame at a time.
 
@@ -251,8 +264,7 @@ def _write_gif(frames, out: Path, fps: int, swatch: np.ndarray) -> None:
     from PIL import GifImagePlugin, Image
 
     duration = round(1000 / fps)
-    tmp = out.with_name(f".{out.stem}.partial.gif")
-    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = _partial(out)
     try:
         with open(tmp, "wb") as fp:
             palette = previous = None
@@ -304,8 +316,7 @@ def _write_mp4(frames, out: Path, size: tuple[int, int], fps: int) -> None:
     import imageio_ffmpeg
 
     _ffmpeg(str(out))
-    tmp = out.with_name(f".{out.stem}.partial.mp4")
-    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = _partial(out)
     writer = imageio_ffmpeg.write_frames(
         str(tmp),
         size,

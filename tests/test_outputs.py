@@ -96,3 +96,13 @@ def test_experiment_report_keeps_an_earlier_report(tmp_path, capsys):
     err = capsys.readouterr().err
     assert f"{old}:0:0: error: exists; give another --output, or add --force" in err
     assert old.read_bytes() == b"earlier"
+
+
+def test_an_animation_is_written_beside_under_a_name_of_its_own(tmp_path, capsys):
+    # A file that happens to bear the name a partial animation once had is left alone.
+    mine = _earlier(tmp_path / ".run.partial.gif")
+    out = tmp_path / "run.gif"
+    assert main([*RUN, "--animate", str(out)]) == 0
+    assert mine.read_bytes() == b"earlier" and out.read_bytes()[:6] == b"GIF89a"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".run.partial.gif", "run.gif"]
+    assert out.stat().st_mode & 0o777 == 0o644
