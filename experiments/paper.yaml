@@ -43,13 +43,16 @@ calibration:
     - name: speed
       set: motion.speed
       start: 0.23
-      range: [0.2, 0.26]
+      range: [0.21, 0.25]
       why: not printed; Tables 3-4 (about 1050 steps for a 190 m run) pin it near 0.23 m
     - name: max_speed
       set: motion.max_speed
       start: 0.276
-      range: [0.23, 0.4]
-      why: MissionLab saturates the summed vector at a maximum speed the paper does not give
+      range: [0.25, 0.3]
+      why: >-
+        MissionLab saturates the summed vector at a maximum speed the paper does not give;
+        Tables 3-4 and the no-obstacle cells bound it (at 0.33 to 0.36 m, or a ratio to the
+        speed of 1.4 and more, X2 is in the thousands: every cell off)
     - name: mark_hold
       set: assemblages.FollowShill.behaviors.Wander.params.hold
       start: geometric
