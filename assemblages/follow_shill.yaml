@@ -7,10 +7,10 @@ behaviors:
     params: {sphere: 10.0, role: shill}
   - behavior: Repel
     label: Repel(pusher)
-    gain: 1.0
+    gain: 1.35   # 1 [?] in the scan; calibrated (docs/replication.md)
     params: {sphere: 10.0, roles: [pusher]}
   - behavior: AvoidObstacle
-    gain: 1.0
+    gain: 0.92   # 1 [?] in the scan; calibrated (docs/replication.md)
     params: {sphere: 6.0, margin: 0.5}
   - behavior: Repel
     label: Repel(robots)
@@ -18,4 +18,4 @@ behaviors:
     params: {sphere: 3.5, roles: [mark, shill]}
   - behavior: Wander
     gain: 0.25
-    params: {persistence: 3}   # open in the paper; fitted to Tables 1-2 (docs/replication.md)
+    params: {persistence: 1}   # open in the paper; calibrated (docs/replication.md)

@@ -7,7 +7,7 @@ behaviors:
     params: {goal: goal}
   - behavior: Wander
     gain: 0.7
-    params: {persistence: 1}
+    params: {persistence: 2}   # open in the paper; calibrated (docs/replication.md)
   - behavior: AvoidObstacle
     gain: 1.0
-    params: {sphere: 3.0, margin: 0.5}
+    params: {sphere: 3.2, margin: 0.5}   # 3 m [?] in the scan; calibrated

@@ -9,16 +9,16 @@ all robots sense, then all move). The numbers are the same as the YAML files':
 
 - mark: AnchoredWander (StayNear start/goal 10 m, AvoidObstacle 6 m + 0.5 m margin, Repel all
   2 m, Wander x0.75) until it sees at least its threshold (1 or 2) of urging robots, then
-  FollowShill (closest seen shill within 10 m, Repel pusher 10 m, AvoidObstacle, Repel marks and
-  shills 3.5 m, Wander x0.25 held for a mean of 3 steps);
+  FollowShill (closest seen shill within 10 m, Repel pusher 10 m x1.35, AvoidObstacle x0.92,
+  Repel marks and shills 3.5 m, Wander x0.25);
 - shill: AnchoredWander until the pusher pushes (or 50 steps when there is no pusher), then
-  GoToGoal + Wander x0.7 + AvoidObstacle 3 m;
+  GoToGoal + Wander x0.7 held for a mean of 2 steps + AvoidObstacle 3.2 m;
 - pusher: a 50-step pause, then PushToGoal (Pursue 6 m behind the seen marks within 15 m that
   are not in the goal, Spread from pushers 5 m and marks 2.5 m, AvoidObstacle 6 m) until every
   mark is in the goal.
 
 Robots see each other when the segment between them misses every obstacle. Velocities are
-clipped (speed 0.23, at most 0.276 m a step) and robots kept in the arena and out of obstacles.
+clipped (speed 0.221, at most 0.265 m a step) and robots kept in the arena and out of obstacles.
 Random numbers come from Mesa's own generator, so the runs are not pushpull's runs; the
 benchmark compares time per robot-step of the same computation, and prints how many marks each
 moved as a check that the two are the same model.
@@ -36,7 +36,7 @@ from mesa.space import ContinuousSpace
 EPS = 1e-9
 START, GOAL, REGION_R = (20.0, 40.0), (220.0, 40.0), 10.0
 WIDTH, HEIGHT = 240.0, 60.0
-SPEED, MAX_SPEED = 0.23, 0.276
+SPEED, MAX_SPEED = 0.221, 0.265
 PAUSE = 50
 
 
@@ -54,7 +54,7 @@ class Robot(mesa.Agent):
         self.threshold = threshold
         self.state = {"mark": "AnchoredWander", "shill": "AnchoredWander", "pusher": "Pause"}[role]
         self.time_in = 0
-        self.held = None  # the FollowShill wander's held direction
+        self.held = None  # the GoToGoal wander's held direction
         self.vx = self.vy = 0.0
 
     # --- what a robot perceives ---------------------------------------------------------------
@@ -126,7 +126,7 @@ class Robot(mesa.Agent):
         u0, u1 = self.model.random.random(), self.model.random.random()
         angle = 2.0 * math.pi * u0
         fresh = (math.cos(angle), math.sin(angle))
-        if self.held is None or u1 < 1.0 / 3.0:
+        if self.held is None or u1 < 1.0 / 2.0:
             self.held = fresh
         new = self.transition()
         if new != self.state:
@@ -136,12 +136,12 @@ class Robot(mesa.Agent):
             terms = [(1, self.stay_near()), (1, self.avoid(6.0)), (1, self.repel(2.0))]
             terms.append((0.75, fresh))
         elif self.state == "FollowShill":
-            terms = [(1, self.follow(10.0)), (1, self.repel(10.0, ("pusher",)))]
-            terms += [(1, self.avoid(6.0)), (1, self.repel(3.5, ("mark", "shill")))]
-            terms.append((0.25, self.held))
+            terms = [(1, self.follow(10.0)), (1.35, self.repel(10.0, ("pusher",)))]
+            terms += [(0.92, self.avoid(6.0)), (1, self.repel(3.5, ("mark", "shill")))]
+            terms.append((0.25, fresh))
         elif self.state == "GoToGoal":
             ux, uy, _ = _unit(GOAL[0] - self.pos[0], GOAL[1] - self.pos[1])
-            terms = [(1, (ux, uy)), (0.7, fresh), (1, self.avoid(3.0))]
+            terms = [(1, (ux, uy)), (0.7, self.held), (1, self.avoid(3.2))]
         elif self.state == "PushToGoal":
             terms = [(1, self.pursue()), (1, self.repel(5.0, ("pusher",)))]
             terms += [(1, self.repel(2.5, ("mark",))), (1, self.avoid(6.0))]

@@ -42,12 +42,12 @@ calibration:
   parameters:
     - name: speed
       set: motion.speed
-      start: 0.23
+      start: 0.221
       range: [0.21, 0.25]
       why: not printed; Tables 3-4 (about 1050 steps for a 190 m run) pin it near 0.23 m
     - name: max_speed
       set: motion.max_speed
-      start: 0.276
+      start: 0.265
       range: [0.25, 0.3]
       why: >-
         MissionLab saturates the summed vector at a maximum speed the paper does not give;
@@ -60,29 +60,29 @@ calibration:
       why: how the noise holds its direction is not printed; MissionLab's NOISE holds it for a fixed persistence + 1 steps
     - name: mark_persistence
       set: assemblages.FollowShill.behaviors.Wander.params.persistence
-      start: 3
+      start: 1
       range: [1, 12]
       integer: true
       why: the noise persistence is not printed (CfgEdit proposes 10)
     - name: shill_persistence
       set: assemblages.GoToGoal.behaviors.Wander.params.persistence
-      start: 1
+      start: 2
       range: [1, 12]
       integer: true
       why: the noise persistence of the shill heading for the goal is not printed either
     - name: mark_obstacle_gain
       set: assemblages.FollowShill.behaviors.AvoidObstacle.gain
-      start: 1.0
+      start: 0.92
       range: [0.5, 1.5]
       why: Appendix II's gain of the marks' obstacle avoidance in FollowShill is ambiguous in the scan (1 [?])
     - name: mark_pusher_gain
       set: assemblages.FollowShill.behaviors.Repel(pusher).gain
-      start: 1.0
+      start: 1.35
       range: [0.5, 1.5]
       why: Appendix II's gain of the marks' repulsion from the pusher is ambiguous in the scan (1 [?])
     - name: shill_sphere
       set: assemblages.GoToGoal.behaviors.AvoidObstacle.params.sphere
-      start: 3.0
+      start: 3.2
       range: [1.5, 6.0]
       why: the shill's obstacle sphere in GoToGoal is ambiguous in the scan (3 m [?])
     - name: updates

@@ -699,9 +699,9 @@ def cases() -> list[Case]:
             "threshold: {blocks: [1, .nan]}",
         ),
         ("inf attribute", SCENARIO, "threshold: {blocks: [1, 2]}", "threshold: .inf"),
-        ("speed 1e308", SCENARIO, "speed: 0.23", "speed: 1e308"),
-        ("max_speed 1e308", SCENARIO, "max_speed: 0.276", "max_speed: 1e308"),
-        ("max_speed across the arena", SCENARIO, "max_speed: 0.276", "max_speed: 900.0"),
+        ("speed 1e308", SCENARIO, "speed: 0.221", "speed: 1e308"),
+        ("max_speed 1e308", SCENARIO, "max_speed: 0.265", "max_speed: 1e308"),
+        ("max_speed across the arena", SCENARIO, "max_speed: 0.265", "max_speed: 900.0"),
         (
             "jitter 1e308",
             SCENARIO,

@@ -443,7 +443,9 @@ def test_a_following_mark_shows_its_behaviours_vectors_and_its_lit_fsa(paper):
     mags = np.hypot(want[:, 0], want[:, 1])
     for (label, cells), m, share in zip(rows, mags, mags / mags.sum(), strict=False):
         assert float(cells[2]) == pytest.approx(m, abs=2e-3), label
-        assert cells[3] == f"{round(100 * share)}%", label
+        # The page rounds its own share of the magnitudes it shows (to 1.5e-3), so a share
+        # near a half may round either way.
+        assert abs(float(cells[3].rstrip("%")) - 100 * share) <= 0.5 + 0.2, label
     assert mags[0] > 0 and mags[4] > 0  # FollowShill pulls, Wander always pushes
     # One arrow per non-zero term on the arena, plus the sum, each along its vector in its colour.
     arrows = paper.js("replay.arrows()")

@@ -215,13 +215,30 @@ def test_the_demonstrations_fly_the_papers_missions_with_scaled_assemblages():
                 assert Path(a.origin.doc.file).resolve().parent == scaled_dir, (f, role, name)
 
 
+# Gains the paper's world calibrates against Tables 1-2 where the scan is ambiguous (1 [?]);
+# the demonstration keeps the likely reading it was measured with (docs/robotarium.md).
+_CALIBRATED_GAINS = {("FollowShill", "Repel(pusher)"), ("FollowShill", "AvoidObstacle")}
+
+
 def test_scaled_assemblages_change_parameters_only():
     for f in sorted((ROOT / "assemblages").glob("*.yaml")):
         paper = yaml.safe_load(f.read_text())
         scaled = yaml.safe_load((ROOT / "scenarios/robotarium/assemblages" / f.name).read_text())
         assert scaled["assemblage"] == paper["assemblage"]
-        strip = lambda a: [{k: v for k, v in b.items() if k != "params"} for b in a["behaviors"]]  # noqa: E731
+
+        def strip(a):
+            out = []
+            for b in a["behaviors"]:
+                term = {k: v for k, v in b.items() if k != "params"}
+                if (a["assemblage"], b.get("label", b["behavior"])) in _CALIBRATED_GAINS:
+                    term.pop("gain")
+                out.append(term)
+            return out
+
         assert strip(scaled) == strip(paper)
+        for b in scaled["behaviors"]:
+            if (scaled["assemblage"], b.get("label", b["behavior"])) in _CALIBRATED_GAINS:
+                assert b["gain"] == 1.0
         for b_paper, b_scaled in zip(paper["behaviors"], scaled["behaviors"], strict=True):
             assert set(b_scaled.get("params", {})) == set(b_paper.get("params", {}))
 

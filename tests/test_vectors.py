@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from helpers import FOLLOW_SHILL_TERMS
 
 from pushpull.cli import main
@@ -60,6 +61,12 @@ def test_the_terms_sum_to_the_vector_that_moved_the_robot():
     assert np.all(v.total[-1] == 0)  # no motion after the last step
 
 
+def _gain(assemblage: str, label: str) -> float:
+    """The gain a shipped assemblage gives the behaviour of this label."""
+    data = yaml.safe_load((ROOT / "assemblages" / assemblage).read_text())
+    return next(b["gain"] for b in data["behaviors"] if b.get("label", b["behavior"]) == label)
+
+
 def test_only_the_running_assemblage_has_vectors_and_follow_shill_is_the_papers():
     team, result = default_run(tuple(range(6)))
     v = Vectors.from_run(team, result)
@@ -83,11 +90,12 @@ def test_only_the_running_assemblage_has_vectors_and_follow_shill_is_the_papers(
         d = np.hypot(rel[:, 0], rel[:, 1])
         want = np.where((d <= 10.0)[:, None], rel / 10.0, 0.0)
         assert np.allclose(v.values[:-1][in_follow, m, follow], want[in_follow], atol=1e-4)
-        # Repel(pusher): (R - d) / R away from the pusher within R = 10 m.
+        # Repel(pusher): (R - d) / R away from the pusher within R = 10 m, times its gain.
         rel = pos[:-1, m] - pos[:-1, push]
         d = np.hypot(rel[:, 0], rel[:, 1])
         unit = rel / np.where(d > 0, d, 1.0)[:, None]
         want = np.where((d <= 10.0)[:, None], unit * ((10.0 - d) / 10.0)[:, None], 0.0)
+        want *= _gain("follow_shill.yaml", "Repel(pusher)")
         assert np.allclose(v.values[:-1][in_follow, m, pusher], want[in_follow], atol=1e-4)
         checked += int(in_follow.sum())
     assert checked > 1000

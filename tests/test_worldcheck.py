@@ -56,7 +56,7 @@ SCENARIO = "scenarios/default.yaml"
         ("threshold: {blocks: [1, 2]}", "threshold: {blocks: [1, .nan]}", 15, "not a number"),
         ("[[10.0, 40.0]]", "[[-10.0, 40.0]]", 23, "outside the arena"),
         ("[[10.0, 40.0]]", "[[.inf, 40.0]]", 23, "too large"),
-        ("max_speed: 0.276", "max_speed: 1000.0", 24, "crosses the whole arena"),
+        ("max_speed: 0.265", "max_speed: 1000.0", 24, "crosses the whole arena"),
         ("width: 240.0", "width: 0.001", 4, "times the other"),
     ],
 )

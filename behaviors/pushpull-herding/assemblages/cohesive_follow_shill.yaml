@@ -12,10 +12,10 @@ behaviors:
     params: {sphere: 20.0, roles: [mark, shill]}   # marks cannot tell shills from marks
   - behavior: Repel
     label: Repel(pusher)
-    gain: 1.0
+    gain: 1.35
     params: {sphere: 10.0, roles: [pusher]}
   - behavior: AvoidObstacle
-    gain: 1.0
+    gain: 0.92
     params: {sphere: 6.0, margin: 0.5}
   - behavior: Repel
     label: Repel(robots)
@@ -23,4 +23,4 @@ behaviors:
     params: {sphere: 3.5, roles: [mark, shill]}
   - behavior: Wander
     gain: 0.25
-    params: {persistence: 3}
+    params: {persistence: 1}

@@ -22,7 +22,7 @@ team:
     mission: ../missions/pusher.yaml
     count: 1
     placement: {at: [[10.0, 40.0]]}  # behind the group: the start area's edge, away from the goal
-motion: {speed: 0.23, max_speed: 0.276, mode: clip, edges: clamp}
+motion: {speed: 0.221, max_speed: 0.265, mode: clip, edges: clamp}
 steps: 2000
 seed: 1
 stop_when: {all_in_region: {role: mark, region: goal}}
