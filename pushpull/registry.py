@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 from pydantic import BaseModel
 
 from pushpull import DISTRIBUTION
-from pushpull.entrypoints import EntryPoint, entry_points, from_metadata
+from pushpull.entrypoints import EntryPoint, entry_points
 from pushpull.errors import did_you_mean
 
 if TYPE_CHECKING:
@@ -169,9 +169,7 @@ class Registry:
         PUSHPULL_DISABLE_PLUGINS, names separated by commas) are not imported at all; pushpull
         itself cannot be disabled.
         """
-        installed = (
-            entry_points(GROUPS.values()) if eps is None else from_metadata(GROUPS.values(), eps)
-        )
+        installed = entry_points(GROUPS.values(), eps)
         off = disabled_distributions(disable)
         added = 0
         for kind, group in GROUPS.items():
@@ -194,8 +192,10 @@ class Registry:
                     offers.setdefault(entry.name, []).append(entry)
             for obj in _builtins(kind):
                 if obj.name not in declared_by_pushpull:
-                    ep = EntryPoint(obj.name, _source(obj), group, DISTRIBUTION, _own_version())
-                    entry = self._load_one(kind, ep, DISTRIBUTION, ep.version, lambda o=obj: o)
+                    ep = EntryPoint(
+                        obj.name, _source(obj), group, DISTRIBUTION, _own_version(), lambda o=obj: o
+                    )
+                    entry = self._load_one(kind, ep, DISTRIBUTION, ep.version, ep.load)
                     if entry is not None:
                         offers.setdefault(obj.name, []).append(entry)
             table = self._table(kind)

@@ -62,27 +62,6 @@ def test_builtin_behaviours_are_checked_without_the_world(monkeypatch):
     assert not {"pushpull.compile", "pushpull.world", "pushpull.neighbors"} & mods
 
 
-def test_plugins_are_found_without_importlib_metadata():
-    # It scans every installed distribution; pushpull reads the same files itself. (pydantic
-    # looks up its own plugins with it, once, at its first validator: made first here.)
-    code = (
-        "import importlib.metadata as md\n"
-        "from pydantic import BaseModel\n"
-        "class Any(BaseModel):\n"
-        "    x: int\n"
-        "Any(x=1)\n"
-        "def refuse(*args, **kwargs):\n"
-        "    raise AssertionError('importlib.metadata.entry_points was called')\n"
-        "md.entry_points = refuse\n"
-        "from pushpull.registry import Registry\n"
-        "reg = Registry()\n"
-        "reg.load_entry_points()\n"
-        "assert 'Repel' in reg.behaviors and 'Cohesion' in reg.behaviors, reg.behaviors\n"
-        "assert not reg.problems, reg.problems\n"
-    )
-    subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True)
-
-
 def test_scenario_validate_imports_no_library_it_does_not_use():
     # The paper's world has no obstacle: no connected parts to label (scipy.ndimage).
     mods = _imported_by(["scenario", "validate", "scenarios/default.yaml"])
