@@ -284,12 +284,7 @@ class Runtime:
             if small is not None:  # one trial, running (everyone): the same steps on lists
                 moved_to = small.transitions(p, fired)
                 states = p._state if moved_to is None else moved_to
-                if moved_to is not None:
-                    new_state = np.array([moved_to], dtype=state.dtype)
-                    time_in = np.where(new_state != state, 0, time_in)
-                    state = new_state
-                    urging = team.urges[state]
-                    hist = None
+                new_state = None if moved_to is None else np.array([moved_to], dtype=state.dtype)
             else:
                 if self.asynchronous:
                     new_state = self._one_at_a_time(p, state, urging, time_in, active)
@@ -299,6 +294,7 @@ class Runtime:
                     new_state = np.where(active[:, None], new_state, state)
                     if fired is not None:
                         fired = np.where(active[:, None], fired, -1).astype(np.int16)
+            if new_state is not None:
                 changed = new_state != state
                 if _any(changed):
                     time_in = np.where(changed, 0, time_in)
