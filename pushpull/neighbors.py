@@ -43,6 +43,7 @@ import numpy as np
 if TYPE_CHECKING:
     from scipy.spatial import cKDTree
 
+from pushpull import gridsearch
 from pushpull.obstacles import Obstacles
 
 #: The dense path serves teams of at most this many agents whose [B, N, N] arrays have at most
@@ -456,6 +457,20 @@ class SparseIndex:
         self._trees: dict = {}
         self._cache: dict = {}
         self._flat = None
+        self._compiled = gridsearch.available()
+        self._gridded: dict[int, bool] = {}
+
+    def _grid_trial(self, b: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """Trial `b`'s agents' x and y [N] when the compiled grid searches answer its queries
+        (Numba installed, every position finite), else None (the KD-trees answer)."""
+        if not self._compiled:
+            return None
+        x, y = self._xy()
+        x, y = x[b * self.n : (b + 1) * self.n], y[b * self.n : (b + 1) * self.n]
+        ok = self._gridded.get(b)
+        if ok is None:
+            ok = self._gridded[b] = gridsearch.finite(x, y)
+        return (x, y) if ok else None
 
     def _tree(self, key, b: int, idx: np.ndarray) -> cKDTree:
         tree = self._trees.get((key, b))
@@ -486,6 +501,10 @@ class SparseIndex:
         key = ("pairs", b, reach)
         found = self._cache.get(key)
         if found is None:
+            xy = self._grid_trial(b)
+            if xy is not None:
+                found = self._cache[key] = gridsearch.pairs_within(*xy, reach)
+                return found
             pq = self._everyone(b).query_pairs(reach, output_type="ndarray")
             code = np.concatenate([pq[:, 0] * self.n + pq[:, 1], pq[:, 1] * self.n + pq[:, 0]])
             code.sort()
@@ -506,10 +525,18 @@ class SparseIndex:
         key = ("with", tkey, b, reach)
         found = self._cache.get(key)
         if found is None:
-            pairs = self._tree(tkey, b, idx).sparse_distance_matrix(
-                self._everyone(b), reach, output_type="ndarray"
-            )
-            found = self._cache[key] = (idx[pairs["i"]], pairs["j"].astype(np.intp))
+            xy = self._grid_trial(b)
+            if xy is not None:
+                grid = self._cache.get(("grid", b))
+                if grid is None:  # one per step, in cells as wide as the first reach asked
+                    grid = self._cache[("grid", b)] = gridsearch.Grid(*xy, np.arange(self.n), reach)
+                at, other = gridsearch.within(*xy, idx, reach, grid)
+                found = self._cache[key] = (idx[at], other)
+            else:
+                pairs = self._tree(tkey, b, idx).sparse_distance_matrix(
+                    self._everyone(b), reach, output_type="ndarray"
+                )
+                found = self._cache[key] = (idx[pairs["i"]], pairs["j"].astype(np.intp))
         mine, other = found
         return (mine, other) if n <= m else (other, mine)
 
@@ -597,6 +624,11 @@ class SparseIndex:
         slot = np.full(self.n, -1)
         slot[ri] = np.arange(n)
         for b in range(self.batch):
+            xy = self._grid_trial(b)
+            if xy is not None:
+                d, ox, oy = gridsearch.nearest_seen(*xy, ri, ci, radius, self._obstacles[b])
+                best[b], offset[b, :, 0], offset[b, :, 1] = d, ox, oy
+                continue
             # The two nearest columns by the tree's own distances (m: none within reach),
             # asked in the order of everyone's tree: neighbouring queries one after another
             # search the same branches (a quarter faster on the scale scenario).
