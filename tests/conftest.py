@@ -26,3 +26,16 @@ def write(tmp_path):
         return p
 
     return _write
+
+
+@pytest.fixture(params=["grid", "trees"])
+def sparse_search(request, monkeypatch):
+    """Run a test twice: large-world queries answered by the compiled grid, then by KD-trees."""
+    from pushpull import gridsearch
+
+    if request.param == "grid":
+        if not gridsearch.available():
+            pytest.skip("the compiled grid needs Numba (pip install 'pushpull-robotics[fast]')")
+    else:
+        monkeypatch.setattr(gridsearch, "available", lambda: False)
+    return request.param

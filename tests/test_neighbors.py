@@ -1,4 +1,5 @@
-"""The dense and the KD-tree neighbour paths give the same numbers, bit for bit."""
+"""The dense and the sparse neighbour paths give the same numbers, bit for bit (the sparse path
+answered by the compiled grid and by KD-trees in turn)."""
 
 from __future__ import annotations
 
@@ -15,6 +16,8 @@ from pushpull.spec import Circle, load_scenario
 from pushpull.testing import BUILTIN_EXAMPLES
 from pushpull.triggers import BUILTIN_TRIGGERS, StateTable
 from pushpull.world import Percepts
+
+pytestmark = pytest.mark.usefixtures("sparse_search")
 
 ROLES = {"mark": 70, "shill": 6, "pusher": 3}
 STATES = {
