@@ -16,8 +16,13 @@ query, a bincount sum of the repulsion, a wander direction, the speed cap and th
 arena. It prints pushpull's time per step over that one (the ratio; 2: twice the bound) at each
 N given to --agents.
 
+Large worlds search their neighbours on a grid compiled with Numba when it is installed
+(pip install 'pushpull-robotics[fast]'), else with KD-trees; the report names which ran.
+--compare-trees also times the same run with the KD-trees (PUSHPULL_REFERENCE=1, the
+reference path) and prints the ratio.
+
     python benchmarks/scale.py --agents 1000 --steps 200 [--json] [--baseline FILE]
-    python benchmarks/scale.py --agents 10000 100000 --steps 30 --lower-bound
+    python benchmarks/scale.py --agents 10000 100000 --steps 200 --lower-bound [--compare-trees]
 """
 
 from __future__ import annotations
@@ -37,10 +42,12 @@ import numpy as np
 import scipy
 from scipy.spatial import cKDTree
 
+from pushpull import gridsearch
 from pushpull.compile import Team, compile_team
 from pushpull.neighbors import choose
 from pushpull.runtime import Runtime
 from pushpull.sim import Simulator
+from pushpull.smallteam import REFERENCE_ENV
 from pushpull.spec import Scenario, load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -149,6 +156,30 @@ def measure_lower_bound(agents: int, steps: int, repeats: int) -> dict:
     return {"wall_s": round(min(wall), 4), "cpu_s": round(min(cpu), 4)}
 
 
+def searches(method: str) -> str:
+    """What answers the neighbour queries of a run with this method."""
+    if method == "dense":
+        return "dense arrays"
+    if gridsearch.available():
+        import numba
+
+        return f"compiled grid (Numba {numba.__version__})"
+    return "KD-trees"
+
+
+def measure_trees(agents: int, steps: int, trials: int, repeats: int, method) -> dict:
+    """`measure` with the compiled grid switched off (the reference path: KD-trees)."""
+    before = os.environ.get(REFERENCE_ENV)
+    os.environ[REFERENCE_ENV] = "1"
+    try:
+        return measure(agents, steps, trials, repeats, method)
+    finally:
+        if before is None:
+            del os.environ[REFERENCE_ENV]
+        else:
+            os.environ[REFERENCE_ENV] = before
+
+
 def run_once(sc: Scenario, team: Team, steps: int, trials: int, method: str) -> None:
     indices = list(range(trials))
     sim = Simulator(sc.spec, team.world, sc.spec.seed, indices)
@@ -173,6 +204,7 @@ def measure(agents: int, steps: int, trials: int, repeats: int, method: str | No
     tracemalloc.stop()
     best_wall, best_cpu = min(wall), min(cpu)
     return {
+        "search": searches(method),
         "agents": n,
         "team": {r.name: r.agents.stop - r.agents.start for r in team.roles},
         "trials": trials,
@@ -208,6 +240,11 @@ def main() -> int:
         action="store_true",
         help="also time the one-query lower bound and print the ratio to it",
     )
+    ap.add_argument(
+        "--compare-trees",
+        action="store_true",
+        help="also time the run with KD-trees instead of the compiled grid, and print the ratio",
+    )
     ap.add_argument("--json", action="store_true", help="print JSON")
     ap.add_argument("--baseline", type=Path, help="a JSON file written earlier with --json")
     args = ap.parse_args()
@@ -228,6 +265,11 @@ def main() -> int:
             report["lower_bound_cpu_s"] = bound["cpu_s"]
             report["lower_bound_wall_s"] = bound["wall_s"]
             report["ratio_to_lower_bound"] = round(row["cpu_s"] / bound["cpu_s"], 3)
+        if args.compare_trees:
+            trees = measure_trees(agents, args.steps, args.trials, args.repeats, method)
+            report["trees_cpu_s"] = trees["cpu_s"]
+            report["trees_steps_per_s_cpu"] = trees["steps_per_s_cpu"]
+            report["ratio_to_trees"] = round(row["cpu_s"] / trees["cpu_s"], 3)
         if args.baseline:
             try:
                 base = json.loads(args.baseline.read_text())
@@ -255,8 +297,8 @@ def print_report(report: dict, repeats: int) -> None:
         f"scale scenario: {report['agents']} robots {report['team']}, {report['trials']} trial(s)"
     )
     print(
-        f"machine: {m['cpu']}, {m['cores']} cores; neighbours: {report['neighbors']}; "
-        f"load average at start: {report['loadavg_at_start']}"
+        f"machine: {m['cpu']}, {m['cores']} cores; neighbours: {report['neighbors']}, "
+        f"searched with {report['search']}; load average at start: {report['loadavg_at_start']}"
     )
     print(
         f"{report['steps']} steps, best of {repeats}: {report['wall_s']:.3f} s wall, "
@@ -271,6 +313,12 @@ def print_report(report: dict, repeats: int) -> None:
         print(
             f"vs baseline: x{report['ratio_vs_baseline']} (cpu), "
             f"x{report['ratio_vs_baseline_wall']} (wall); >1 = faster now"
+        )
+    if "ratio_to_trees" in report:
+        print(
+            f"the same run on KD-trees: {report['trees_cpu_s']:.3f} s cpu "
+            f"({report['trees_steps_per_s_cpu']:.1f} steps/s) -> this run / trees = "
+            f"{report['ratio_to_trees']:.2f}"
         )
     if "ratio_to_lower_bound" in report:
         steps = report["steps"]

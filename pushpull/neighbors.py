@@ -495,6 +495,17 @@ class SparseIndex:
             _hide(visible, xi, yi, xj - xi, yj - yi, self._obstacles[b])
         return ox, oy, dist, visible
 
+    def _grid(self, b: int, reach: float, xy) -> gridsearch.Grid:
+        """A grid of every agent of trial `b` for searches within `reach`: one built this step
+        for a reach between a quarter of this one and this one, else a new one with cells as
+        wide as the reach (wider where the world is sparse; see gridsearch.Grid)."""
+        grids = self._cache.setdefault(("grids", b), {})
+        for asked, grid in grids.items():
+            if reach / 4 <= asked <= reach:
+                return grid
+        grid = grids[reach] = gridsearch.Grid(*xy, np.arange(self.n), reach)
+        return grid
+
     def _shared(self, b: int, reach: float) -> tuple[np.ndarray, np.ndarray]:
         """Every directed pair (i, j) of agents of trial `b` within `reach`, in (i, j) order:
         found once per step and reach, and cut by every query that uses it."""
@@ -527,10 +538,7 @@ class SparseIndex:
         if found is None:
             xy = self._grid_trial(b)
             if xy is not None:
-                grid = self._cache.get(("grid", b))
-                if grid is None:  # one per step, in cells as wide as the first reach asked
-                    grid = self._cache[("grid", b)] = gridsearch.Grid(*xy, np.arange(self.n), reach)
-                at, other = gridsearch.within(*xy, idx, reach, grid)
+                at, other = gridsearch.within(*xy, idx, reach, self._grid(b, reach, xy))
                 found = self._cache[key] = (idx[at], other)
             else:
                 pairs = self._tree(tkey, b, idx).sparse_distance_matrix(
