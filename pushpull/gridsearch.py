@@ -47,7 +47,7 @@ def _load():
     if _kernels is None and not _missing:
         try:
             from pushpull import _gridkernels
-        except ImportError:
+        except Exception:  # not installed, or an install that cannot load: the trees answer
             _missing = True
         else:
             _kernels = _gridkernels
