@@ -171,10 +171,9 @@ def nearest_seen(x, y, rows, cols, radius, x0, y0, side, nx, ny, start, order, o
 
 
 @njit(cache=True)
-def _within(x, y, queries, reach, x0, y0, side, nx, ny, start, order, members, out_q, out_j):
-    """The pairs (query position, member agent) within reach, written when out_q has room;
-    returns how many there are."""
-    rings = int(np.ceil(reach / side))
+def _within(x, y, queries, reach, rings, x0, y0, side, nx, ny, start, order, members, out_q, out_j):
+    """The pairs (query position, member agent) within reach, searched `rings` cells round each
+    query's own, written while out_q has room; returns how many there are."""
     p = 0
     for a in range(len(queries)):
         i = queries[a]
@@ -195,12 +194,13 @@ def _within(x, y, queries, reach, x0, y0, side, nx, ny, start, order, members, o
 
 
 @njit(cache=True)
-def within(x, y, queries, reach, x0, y0, side, nx, ny, start, order, members):
+def within(x, y, queries, reach, rings, x0, y0, side, nx, ny, start, order, members):
     """Every (query position a, member agent j) with distance <= reach between agent
     queries[a] and j (j == queries[a] included), in no particular order."""
+    grid = (x0, y0, side, nx, ny, start, order, members)
     none = np.empty(0, dtype=np.int64)
-    total = _within(x, y, queries, reach, x0, y0, side, nx, ny, start, order, members, none, none)
+    total = _within(x, y, queries, reach, rings, *grid, none, none)
     out_q = np.empty(total, dtype=np.int64)
     out_j = np.empty(total, dtype=np.int64)
-    _within(x, y, queries, reach, x0, y0, side, nx, ny, start, order, members, out_q, out_j)
+    _within(x, y, queries, reach, rings, *grid, out_q, out_j)
     return out_q, out_j

@@ -80,8 +80,9 @@ class Grid:
 
 
 def finite(x: np.ndarray, y: np.ndarray) -> bool:
-    """Whether every coordinate is finite (a grid needs a finite box)."""
-    return bool(np.isfinite(x.min() + x.max() + y.min() + y.max()))
+    """Whether the agents' box is finite, its area included (a grid needs one)."""
+    x0, x1, y0, y1 = float(x.min()), float(x.max()), float(y.min()), float(y.max())
+    return math.isfinite((x1 - x0) * (y1 - y0) + x0 + y0)
 
 
 def pairs_within(x: np.ndarray, y: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
@@ -99,7 +100,11 @@ def within(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Every (position a in `queries`, agent j of `grid`) with distance at most `reach`
     between agents queries[a] and j (an agent with itself included), in no set order."""
-    return _load().within(x, y, queries, reach, *grid.cells, grid.members)
+    # The cells round a query's own that a point within the reach can lie in (all of them
+    # for an unbounded reach).
+    span = grid.nx + grid.ny
+    rings = math.ceil(reach / grid.side) if reach / grid.side < span else span
+    return _load().within(x, y, queries, reach, rings, *grid.cells, grid.members)
 
 
 def nearest_seen(

@@ -41,7 +41,7 @@ def _geometry(pos):
 
 @needs_numba
 @pytest.mark.parametrize("name,pos", SCENES, ids=[s[0] for s in SCENES])
-@pytest.mark.parametrize("reach", [0.5, 2.0, 3.5, 10.0])
+@pytest.mark.parametrize("reach", [0.5, 2.0, 3.5, 10.0, np.inf])
 def test_pairs_within_are_every_pair_within_the_reach_in_order(name, pos, reach):
     x, y = np.ascontiguousarray(pos[:, 0]), np.ascontiguousarray(pos[:, 1])
     _, _, dist = _geometry(pos)
@@ -54,7 +54,7 @@ def test_pairs_within_are_every_pair_within_the_reach_in_order(name, pos, reach)
 
 @needs_numba
 @pytest.mark.parametrize("name,pos", SCENES, ids=[s[0] for s in SCENES])
-@pytest.mark.parametrize("reach", [1.0, 3.5, 15.0])
+@pytest.mark.parametrize("reach", [1.0, 3.5, 15.0, np.inf])
 def test_within_finds_every_member_within_the_reach(name, pos, reach):
     x, y = np.ascontiguousarray(pos[:, 0]), np.ascontiguousarray(pos[:, 1])
     n = len(x)
@@ -110,6 +110,7 @@ def test_the_grid_answers_only_with_numba_and_without_the_reference_switch(monke
     assert gridsearch.finite(np.zeros(3), np.ones(3))
     assert not gridsearch.finite(np.array([0.0, np.inf]), np.zeros(2))
     assert not gridsearch.finite(np.zeros(2), np.array([np.nan, 0.0]))
+    assert not gridsearch.finite(np.array([-1e300, 1e300]), np.array([-1e300, 1e300]))
 
 
 @needs_numba
