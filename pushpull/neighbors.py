@@ -9,8 +9,10 @@ comes in two forms that give the same numbers, bit for bit:
 - `DensePairs` (small teams): every pair, as [B, n, m] blocks cut from the team's [B, N, N]
   arrays. For the paper's teams (6 to 16 robots) this is the cheapest: anything cleverer costs
   more in per-call overhead than it saves.
-- `SparsePairs` (large teams): flat [P] arrays of the pairs closer than the radius, found with
-  a KD-tree (scipy.spatial.cKDTree) per trial and agent set; nothing of size N^2 is built.
+- `SparsePairs` (large teams): flat [P] arrays of the pairs closer than the radius, found on a
+  uniform grid compiled with Numba when it is installed (pushpull.gridsearch), else with a
+  KD-tree (scipy.spatial.cKDTree) per trial and agent set; nothing of size N^2 is built. The
+  grid and the trees give the same answers, bit for bit.
 
 The query contract: every pair with `dist <= radius` is present; pairs farther away may be
 present too, so callers apply their own test on `dist`; the pair of an agent with itself may
@@ -21,10 +23,11 @@ role (the pushers, the shills) and is the reason large-team scenarios give range
 out (the dense form ignores it; callers mask as before).
 
 The closest seen robot of a set has its own query, `percepts.nearest(rows, cols, radius)`: on
-the sparse form a nearest-neighbour search (k = 2, bounded by the radius) on the columns' tree,
-with an exact search of every pair within the radius only for the rows it cannot settle (the
-nearest is hidden by an obstacle, or another column is as close to within rounding), so the
-answer, ties to the lowest column included, is the dense form's.
+the sparse form a ring-by-ring search of the set's grid, or a nearest-neighbour search (k = 2,
+bounded by the radius) on the columns' tree, with an exact search of every pair within the
+radius only for the rows it cannot settle (the nearest is hidden by an obstacle, or another
+column is as close to within rounding), so the answer, ties to the lowest column included, is
+the dense form's.
 
 Why the two forms agree exactly: pairs are kept in (trial, row, column) order and every
 reduction over the columns adds one product at a time in that order, starting from zero (with
