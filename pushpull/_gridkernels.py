@@ -128,7 +128,6 @@ def nearest_seen(x, y, rows, cols, radius, x0, y0, side, nx, ny, start, order, o
     best = np.full(n, np.inf)
     box = np.zeros(n)
     boy = np.zeros(n)
-    which = np.full(n, -1, dtype=np.int64)
     # Rounding in the cell arithmetic moves a cell's edge by far less than this.
     tol = 1e-9 * (1.0 + abs(x0) + abs(y0) + side * (nx + ny))
     for r in range(n):
@@ -164,10 +163,8 @@ def nearest_seen(x, y, rows, cols, radius, x0, y0, side, nx, ny, start, order, o
             if cx - k <= 0 and cx + k >= nx - 1 and cy - k <= 0 and cy + k >= ny - 1:
                 break  # the ring covered the whole grid
             k += 1
-        best[r], which[r] = d_best, q_best
-        if q_best >= 0:
-            box[r], boy[r] = bx, by
-    return best, box, boy, which
+        best[r], box[r], boy[r] = d_best, bx, by
+    return best, box, boy
 
 
 @njit(cache=True)

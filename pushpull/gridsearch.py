@@ -1,9 +1,10 @@
 """Neighbour searches on a uniform grid, compiled with Numba: the large-world fast path.
 
-`SparseIndex` (pushpull.neighbors) answers its two heaviest questions of a large world with
-these when Numba is installed (`pip install 'pushpull-robotics[fast]'`): every pair of agents
-within a reach, in (i, j) order (what `cKDTree.query_pairs` and a sort gave), and the closest
-seen agent of a set (what a k = 2 tree query and its exact fallback gave). The answers are the
+`SparseIndex` (pushpull.neighbors) answers a large world's heaviest questions with these when
+Numba is installed (`pip install 'pushpull-robotics[fast]'`): every pair of agents within a
+reach, in (i, j) order (what `cKDTree.query_pairs` and a sort give), the closest seen agent of
+a set (what a k = 2 tree query and its exact fallback give), and the agents within a reach of
+each agent of a small set (what a small tree searched against everyone's gives). The answers are the
 numpy path's bit for bit: distances and line of sight are the same IEEE operations in the same
 order (no fast-math, so no fused multiply-adds), ties go to the lowest column, and the pair list
 holds every pair the tree's would that a caller keeps (a pair within the radius). Without Numba,
@@ -121,5 +122,4 @@ def nearest_seen(
     `obstacles`: (centre x, centre y, radius squared) of each."""
     grid = Grid(x, y, cols, 0.0)
     obs = np.array(obstacles, dtype=float).reshape(-1, 3)
-    best, ox, oy, _ = _load().nearest_seen(x, y, rows, cols, radius, *grid.cells, obs)
-    return best, ox, oy
+    return _load().nearest_seen(x, y, rows, cols, radius, *grid.cells, obs)
