@@ -12,7 +12,8 @@ from pushpull.sim import Simulator
 from pushpull.spec import load_scenario
 
 needs_numba = pytest.mark.skipif(
-    not gridsearch.available(), reason="the compiled grid needs Numba (pip install 'pushpull-robotics[fast]')"
+    not gridsearch.available(),
+    reason="the compiled grid needs Numba (pip install 'pushpull-robotics[fast]')",
 )
 
 
