@@ -630,44 +630,49 @@ class SparseIndex:
         offset = np.zeros((self.batch, n, 2))
         if n == 0 or m == 0:
             return best, offset
-        reach = radius * _WIDEN
-        k = min(2, m)
-        slot = np.full(self.n, -1)
-        slot[ri] = np.arange(n)
         for b in range(self.batch):
             xy = self._grid_trial(b)
             if xy is not None:
                 d, ox, oy = gridsearch.nearest_seen(*xy, ri, ci, radius, self._obstacles[b])
                 best[b], offset[b, :, 0], offset[b, :, 1] = d, ox, oy
-                continue
-            # The two nearest columns by the tree's own distances (m: none within reach),
-            # asked in the order of everyone's tree: neighbouring queries one after another
-            # search the same branches (a quarter faster on the scale scenario).
-            order = slot[self._everyone(b).indices]
-            order = order[order >= 0]
-            kd, kj = np.empty((n, k)), np.empty((n, k), dtype=np.intp)
-            kd[order], kj[order] = (
-                a.reshape(n, k)
-                for a in self._tree(_key(cols), b, ci).query(
-                    self.pos[b, ri[order]], k=k, distance_upper_bound=reach
-                )
-            )
-            row = np.flatnonzero(kj[:, 0] < m)
-            ox, oy, dist, seen = self._geometry(b, ri[row], ci[kj[row, 0]])
-            # Settled: the nearest is seen and every other column is farther, even allowing
-            # for rounding in the tree's distances; or the nearest is beyond the radius, and
-            # with it every other column.
-            second = kd[row, 1] if k > 1 else np.full(len(row), np.inf)
-            alone = seen & (second > dist * _WIDEN)
-            beyond = dist > reach * _WIDEN
-            take = alone & (dist <= radius)
-            best[b, row[take]] = dist[take]
-            offset[b, row[take], 0] = ox[take]
-            offset[b, row[take], 1] = oy[take]
-            rest = row[~(alone | beyond)]
-            if len(rest):
-                self._nearest_exact(b, _key(cols), ri, ci, rest, radius, best, offset)
+            else:
+                self._nearest_trees(b, _key(cols), ri, ci, radius, best, offset)
         return best, offset
+
+    def _nearest_trees(self, b, ckey, ri, ci, radius, best, offset) -> None:
+        """`_nearest` for trial `b` on KD-trees (written into `best` and `offset`)."""
+        n, m = len(ri), len(ci)
+        reach = radius * _WIDEN
+        k = min(2, m)
+        slot = np.full(self.n, -1)
+        slot[ri] = np.arange(n)
+        # The two nearest columns by the tree's own distances (m: none within reach), asked in
+        # the order of everyone's tree: neighbouring queries one after another search the same
+        # branches (a quarter faster on the scale scenario).
+        order = slot[self._everyone(b).indices]
+        order = order[order >= 0]
+        kd, kj = np.empty((n, k)), np.empty((n, k), dtype=np.intp)
+        kd[order], kj[order] = (
+            a.reshape(n, k)
+            for a in self._tree(ckey, b, ci).query(
+                self.pos[b, ri[order]], k=k, distance_upper_bound=reach
+            )
+        )
+        row = np.flatnonzero(kj[:, 0] < m)
+        ox, oy, dist, seen = self._geometry(b, ri[row], ci[kj[row, 0]])
+        # Settled: the nearest is seen and every other column is farther, even allowing for
+        # rounding in the tree's distances; or the nearest is beyond the radius, and with it
+        # every other column.
+        second = kd[row, 1] if k > 1 else np.full(len(row), np.inf)
+        alone = seen & (second > dist * _WIDEN)
+        beyond = dist > reach * _WIDEN
+        take = alone & (dist <= radius)
+        best[b, row[take]] = dist[take]
+        offset[b, row[take], 0] = ox[take]
+        offset[b, row[take], 1] = oy[take]
+        rest = row[~(alone | beyond)]
+        if len(rest):
+            self._nearest_exact(b, ckey, ri, ci, rest, radius, best, offset)
 
     def _nearest_exact(self, b, ckey, ri, ci, rest, radius, best, offset) -> None:
         """The closest seen column within `radius` of each of the row agents `rest` of trial
