@@ -515,7 +515,6 @@ class Combined(Trigger):
     """any_of / all_of / not over other triggers."""
 
     name = "combined"
-    per_trial_obstacles = True  # as far as its own code goes: batching checks the children too
 
     def __init__(self, op: str, children: list[Trigger], n: int):
         self.op = op

@@ -152,3 +152,14 @@ def test_the_largest_batch_keeps_to_the_dense_path():
         assert size >= 1
         assert choose(agents, size) == "dense"
         assert size * agents * agents <= DENSE_MAX_ENTRIES
+
+
+def test_a_team_with_a_sub_mission_shares_batches(root):
+    from types import SimpleNamespace
+
+    from pushpull.spec import load_scenario
+    from pushpull.triggers import InScope
+
+    team = compile_team(load_scenario(root / "scenarios/gallery/patrol.yaml"))
+    assert any(isinstance(t, InScope) for t in team.triggers()), "the sub-mission's triggers"
+    assert batching.batch_key(SimpleNamespace(settings=[]), team) is not None

@@ -50,15 +50,10 @@ def batch_key(condition: Condition, team: Team) -> str | None:
     """What a condition shares with every condition it may share a batch with: all its
     settings but the obstacles. None when it must run alone: a behaviour or trigger of its
     team reads the obstacles other than per trial (`per_trial_obstacles`)."""
-    parts = [t.trigger for role in team.roles for t in role.transitions]
+    parts = [leaf for expression in team.triggers() for leaf in expression.leaves()]
     parts += [b for role in team.roles for a in role.assemblages for b in a.behaviors]
-    if team.stop_when is not None:
-        parts.append(team.stop_when)
-    while parts:
-        obj = parts.pop()
-        if not getattr(obj, "per_trial_obstacles", False):
-            return None
-        parts.extend(getattr(obj, "children", []))
+    if not all(getattr(obj, "per_trial_obstacles", False) for obj in parts):
+        return None
     kept = [
         [s.kind, s.name, list(s.path), s.value]
         for s in condition.settings
