@@ -10,7 +10,7 @@ import numpy as np
 from pushpull.behaviors.base import Behavior
 from pushpull.compile import Team
 from pushpull.neighbors import choose
-from pushpull.seeding import NOISE, ORDER, TRIGGERS, trial_rng
+from pushpull.seeding import NOISE, ORDER, TRIGGERS, trial_rng, trial_seeds
 from pushpull.smallteam import SmallTeam, applies, reference_forced
 from pushpull.spec import Motion
 from pushpull.target import Target
@@ -102,16 +102,14 @@ class Runtime:
         self.target = target
         self.seed = seed
         self.trials = list(trials)
-        self.seeds = [seed] * len(self.trials) if seeds is None else list(seeds)
-        if len(self.seeds) != len(self.trials):
-            raise ValueError(f"{len(self.seeds)} seeds for {len(self.trials)} trials")
+        self.seeds = trial_seeds(seed, self.trials, seeds)
         pairs = list(zip(self.seeds, self.trials, strict=True))
         auto = choose(team.world.n_agents, len(self.trials))
         self.neighbors = auto if neighbors is None else neighbors
         self.motion = team.scenario.spec.motion
         self._rngs = [trial_rng(s, t, NOISE) for s, t in pairs]
         self.asynchronous = self.motion.updates == "asynchronous"
-        self._order_rngs = [trial_rng(s, t, ORDER) for s, t in pairs]
+        self._order_rngs = [trial_rng(s, t, ORDER) for s, t in pairs] if self.asynchronous else []
         self._noise = np.empty(0)
         # Random triggers draw from a stream of their own, so that they change no other number.
         self._draw_rngs = [trial_rng(s, t, TRIGGERS) for s, t in pairs] if team.draws else []

@@ -10,6 +10,14 @@ import numpy as np
 PLACEMENT, NOISE, TRIGGERS, ORDER = 0, 1, 2, 3
 
 
+def trial_seeds(seed: int, trials: list[int], seeds: list[int] | None) -> list[int]:
+    """Each trial's own seed: `seeds`, one per trial, or `seed` for every trial when None."""
+    out = [seed] * len(trials) if seeds is None else list(seeds)
+    if len(out) != len(trials):
+        raise ValueError(f"{len(out)} seeds for {len(trials)} trials")
+    return out
+
+
 def trial_rng(seed: int, trial: int, stream: int) -> np.random.Generator:
     """The generator of one stream (placement, noise, triggers or update order) of one trial."""
     return np.random.Generator(

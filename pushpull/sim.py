@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pushpull.seeding import PLACEMENT, trial_rng
+from pushpull.seeding import PLACEMENT, trial_rng, trial_seeds
 from pushpull.spec import ScenarioSpec
 from pushpull.world import World
 
@@ -43,9 +43,7 @@ class Simulator:
         self.world = world
         self.seed = seed
         self.trials = list(trials)
-        self.seeds = [seed] * len(self.trials) if seeds is None else list(seeds)
-        if len(self.seeds) != len(self.trials):
-            raise ValueError(f"{len(self.seeds)} seeds for {len(self.trials)} trials")
+        self.seeds = trial_seeds(seed, self.trials, seeds)
         self.batch = len(self.trials)
         self.pos = np.zeros((self.batch, world.n_agents, 2))
 

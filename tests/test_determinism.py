@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from pushpull.run import scenario_with_mission, simulate
 
@@ -48,3 +49,12 @@ def test_a_stopped_trial_stays_put_while_others_run(root):
     b = int(r.steps_run.argmin())
     assert first < r.steps_run.max()
     assert np.array_equal(r.trace_pos[first, b], r.trace_pos[-1, b])
+
+
+def test_each_trial_has_one_seed():
+    from pushpull.seeding import trial_seeds
+
+    assert trial_seeds(7, [0, 1, 2], None) == [7, 7, 7]
+    assert trial_seeds(7, [0, 1], [3, 4]) == [3, 4]
+    with pytest.raises(ValueError, match="1 seeds for 2 trials"):
+        trial_seeds(7, [0, 1], [3])
