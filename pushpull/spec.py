@@ -701,6 +701,7 @@ def _load_subs(
 ) -> dict[str, Mission]:
     """The sub-missions the states of `spec` run; their problems are located in their files."""
     subs: dict[str, Mission] = {}
+    size = 0  # the states the sub-missions so far flatten to
     here = resolved(path)
     for name, st in spec.states.items():
         if st.mission is None:
@@ -756,7 +757,7 @@ def _load_subs(
                     at.problem(f"exit '{inner}' is not {what}", ("exits", inner), key=True)
                 )
         subs[name] = sub
-        size = sum(_size(m) for m in subs.values())
+        size += _size(sub)
         if size > MAX_FLAT_STATES:
             problems.append(
                 at.problem(
