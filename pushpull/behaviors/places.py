@@ -147,7 +147,7 @@ class SwirlObstacle(Behavior):
     stateful = True  # the heading is the last move, remembered
 
     def contributes(self) -> bool:
-        return len(self.world.obstacle_radii) > 0
+        return self.world.has_obstacles
 
     def reset(self, batch: int) -> None:
         self.last = None
