@@ -184,7 +184,7 @@ class Step:
             if not slots:
                 seen = self.everyone  # nobody hidden; never written to
             else:
-                seen = [[i != j for j in range(n)] for i in range(n)]
+                seen = [row.copy() for row in self.everyone]
                 for cx, cy, r2, r in slots:
                     # As neighbors._dense_sight does for many pairs: a segment is at least
                     # (d_i + d_j - |ij|) / 2 from the centre, so pairs with that clearly above
@@ -272,13 +272,12 @@ def _pursue(beh, s: Step) -> list:
     view = prm.view
     x, y = s.x, s.y
     cols = beh._small_cols
-    if beh.ignore is not None:
-        c0, c1 = beh.ignore.center.tolist()
-        r2 = beh.ignore.radius**2
+    if beh._small_ignore is not None:
+        c0, c1, r2 = beh._small_ignore
         keep = [(x[j] - c0) * (x[j] - c0) + (y[j] - c1) * (y[j] - c1) > r2 for j in cols]
     else:
         keep = [True] * len(cols)
-    g0, g1 = beh.goal.tolist()
+    g0, g1 = beh._small_goal
     out = []
     for i in range(beh.agents.start, beh.agents.stop):
         di, vi = d[i], seen[i]
@@ -305,7 +304,7 @@ def _pursue(beh, s: Step) -> list:
 def _stay_near(beh, s: Step) -> list:
     r = beh.params.radius
     out = []
-    centers = beh.centers.tolist()
+    centers = beh._small_centers
     for i in range(beh.agents.start, beh.agents.stop):
         xi, yi = s.x[i], s.y[i]
         sx = sy = 0.0
@@ -319,7 +318,7 @@ def _stay_near(beh, s: Step) -> list:
 
 
 def _go_to_goal(beh, s: Step) -> list:
-    c0, c1 = beh.center.tolist()
+    c0, c1 = beh._small_center
     out = []
     for i in range(beh.agents.start, beh.agents.stop):
         ux, uy, _ = _unit(c0 - s.x[i], c1 - s.y[i])
@@ -327,7 +326,8 @@ def _go_to_goal(beh, s: Step) -> list:
     return out
 
 
-def _avoid_obstacle(beh, s: Step) -> list:
+def _obstacle_slots(beh) -> list:
+    """AvoidObstacle's obstacles as (centre x, centre y, r, max, max - r or None)."""
     prm = beh.params
     obstacles = beh.world.obstacles(1)
     slots = []
@@ -336,11 +336,16 @@ def _avoid_obstacle(beh, s: Step) -> list:
         r = radius + prm.margin
         top = r + prm.sphere if prm.measured_from == "surface" else prm.sphere
         slots.append((cx, cy, r, top, top - r if top > r else None))
+    return slots
+
+
+def _avoid_obstacle(beh, s: Step) -> list:
+    prm = beh.params
     out = []
     for i in range(beh.agents.start, beh.agents.stop):
         xi, yi = s.x[i], s.y[i]
         sx = sy = 0.0
-        for cx, cy, r, top, span in slots:
+        for cx, cy, r, top, span in beh._small_slots:
             ux, uy, dist = _unit(xi - cx, yi - cy)
             if dist <= r:
                 mag = prm.inside
@@ -415,19 +420,23 @@ def _after(trig, s: Step) -> list:
     return [t >= steps for t in s._time_in[trig.agents]]
 
 
-def _inside(s: Step, agents, area) -> list:
-    c0, c1 = area.center.tolist()
-    r2 = area.radius**2
+def _area(region) -> tuple:
+    """A region's centre x, centre y and radius squared, as Python floats."""
+    return (*region.center.tolist(), region.radius**2)
+
+
+def _inside(s: Step, agents, area: tuple) -> list:
+    c0, c1, r2 = area
     x, y = s.x, s.y
     return [(x[i] - c0) * (x[i] - c0) + (y[i] - c1) * (y[i] - c1) <= r2 for i in agents]
 
 
 def _in_region(trig, s: Step) -> list:
-    return _inside(s, range(trig.agents.start, trig.agents.stop), trig.area)
+    return _inside(s, range(trig.agents.start, trig.agents.stop), trig._small_area)
 
 
 def _all_in_region(trig, s: Step) -> list:
-    inside = _inside(s, trig._small_group, trig.area)
+    inside = _inside(s, trig._small_group, trig._small_area)
     return [all(inside) and len(inside) > 0] * trig.n
 
 
@@ -453,6 +462,19 @@ def _prepare(obj, n: int) -> None:
         obj._small_group = _indices(obj.group, n)
     if isinstance(obj, noise.Wander):
         obj._small_direction = None
+    # The regions and obstacles do not change during a run: their numbers as Python floats.
+    if isinstance(obj, social.Pursue):
+        obj._small_goal = tuple(obj.goal.tolist())
+        ignore = obj.ignore
+        obj._small_ignore = None if ignore is None else (*ignore.center.tolist(), ignore.radius**2)
+    if isinstance(obj, places.StayNear):
+        obj._small_centers = obj.centers.tolist()
+    if isinstance(obj, places.GoToGoal):
+        obj._small_center = tuple(obj.center.tolist())
+    if isinstance(obj, places.AvoidObstacle):
+        obj._small_slots = _obstacle_slots(obj)
+    if isinstance(obj, (triggers.InRegion, triggers.AllInRegion)):
+        obj._small_area = _area(obj.area)
 
 
 class SmallTeam:
@@ -524,6 +546,8 @@ class SmallTeam:
             cx, cy, r, _ = obstacles.slot(k)
             slots.append((cx, cy, r * r, r))
         self._sight = (slots, [[i != j for j in range(n)] for i in range(n)])
+        meas, region = self.team.measure_agents, self.team.measure_region
+        self._measured = range(meas.start, meas.stop), _area(region)
         self._block = self._fresh = None
 
     def sense(self, pos, state, urging, time_in, noise_, step, uniform) -> Step:
@@ -547,9 +571,8 @@ class SmallTeam:
 
     def inside(self, s: Step) -> int:
         """How many measured robots are in the measured region (as the runtime counts)."""
-        team = self.team
-        meas, region = team.measure_agents, team.measure_region
-        return sum(_inside(s, range(meas.start, meas.stop), region))
+        agents, area = self._measured
+        return sum(_inside(s, agents, area))
 
     def holds(self, trig: Trigger, s: Step) -> list:
         """[n] bool of `trig` for its agents (the one trial)."""
