@@ -67,6 +67,11 @@ class Obstacles:
         c = self.centers[:, k]
         return c[:, 0][at], c[:, 1][at], self.radii[:, k][at], self.present[:, k][at]
 
+    def center(self, k: int) -> np.ndarray:
+        """Slot k's centre: [2] when every trial has the same, else [B, 1, 2] (one per trial,
+        to broadcast against [B, n, 2] positions)."""
+        return self.centers[0, k] if not self.varies else self.centers[:, k, None]
+
     def trial(self, b: int) -> tuple[np.ndarray, np.ndarray]:
         """Trial b's own obstacles: centers [K_b, 2], radii [K_b]."""
         keep = self.present[b]

@@ -65,8 +65,8 @@ class Simulator:
         self._walls(pos)
         obstacles = self.world.obstacles(pos.shape[0])
         for k in range(len(obstacles)):
-            cx, cy, r, present = obstacles.slot(k, (1,))
-            c = np.array([cx, cy]) if present is True else np.stack([cx, cy], axis=-1)
+            _, _, r, present = obstacles.slot(k, (1,))
+            c = obstacles.center(k)
             rel = pos - c
             d = np.sqrt(rel[..., 0] ** 2 + rel[..., 1] ** 2)
             inside = d < r if present is True else (d < r) & present

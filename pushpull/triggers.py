@@ -141,12 +141,12 @@ class Urged(Trigger):
                 raise BindError(
                     "threshold_from", f"some agents of this role have no attribute '{attr}'"
                 )
+        # Only whether the count reaches the threshold matters: it is counted that far.
+        self.cap = int(np.ceil(self.threshold.max(initial=0.0)))
 
     def __call__(self, p: Percepts) -> np.ndarray:
-        # Only whether the count reaches the threshold matters: it is counted that far.
-        cap = int(np.ceil(self.threshold.max(initial=0.0)))
         count = p.seen_count(
-            self.agents, slice(0, p.pos.shape[1]), self.params.range, p.urging, cap
+            self.agents, slice(0, p.pos.shape[1]), self.params.range, p.urging, self.cap
         )
         return count >= self.threshold
 

@@ -98,24 +98,21 @@ class AvoidObstacle(Behavior):
         prm = self.params
         obstacles = self.world.obstacles(pos.shape[0])
         for k in range(len(obstacles)):
-            cx, cy, radius, present = obstacles.slot(k, (1,))
+            _, _, radius, present = obstacles.slot(k, (1,))
             r = radius + prm.margin
             top = r + prm.sphere if prm.measured_from == "surface" else prm.sphere
-            if present is True:
-                direction, d = unit(pos - np.array([cx, cy]))
-                mag = _magnitude(d, r, top, prm.inside)
-            else:
-                direction, d = unit(pos - _center(cx, cy))
-                ramp = np.divide(top - d, top - r, out=np.zeros(d.shape), where=top > r)
-                mag = np.where(d <= r, prm.inside, np.where(d <= top, ramp, 0.0))
+            direction, d = unit(pos - obstacles.center(k))
+            mag = _magnitude(d, r, top, prm.inside)
+            if present is not True:
                 mag = np.where(present, mag, 0.0)  # an empty slot: nothing to avoid
             out += direction * mag[..., None]
         return out
 
 
-def _magnitude(d: np.ndarray, r: float, top: float, inside: float) -> np.ndarray:
-    """MissionLab's obstacle magnitude: `inside` within r, 1 to 0 from r to top, then 0."""
-    ramp = (top - d) / (top - r) if top > r else np.zeros_like(d)
+def _magnitude(d: np.ndarray, r, top, inside: float) -> np.ndarray:
+    """MissionLab's obstacle magnitude: `inside` within r, 1 to 0 from r to top, then 0 (r and
+    top numbers, or per-trial arrays that broadcast against d)."""
+    ramp = np.divide(top - d, top - r, out=np.zeros(d.shape), where=top > r)
     return np.where(d <= r, inside, np.where(d <= top, ramp, 0.0))
 
 
@@ -178,8 +175,3 @@ class SwirlObstacle(Behavior):
             vec = np.stack([np.where(within, ax, tx), np.where(within, ay, ty)], axis=-1)
             out += vec * _magnitude(d, r, r + prm.sphere, prm.inside)[..., None]
         return out
-
-
-def _center(cx: np.ndarray, cy: np.ndarray) -> np.ndarray:
-    """[B, 1, 2] per-trial centres from [B, 1] x and y."""
-    return np.stack([cx, cy], axis=-1)
