@@ -232,7 +232,6 @@ class Runtime:
                 inside = small.inside(p)
                 if n_meas and first_all[0] < 0 and inside == n_meas and active[0]:
                     first_all = np.array([t])
-                inside = np.array([inside])
             else:
                 rel = pos[:, meas] - region.center
                 rx, ry = rel[..., 0], rel[..., 1]
@@ -275,7 +274,7 @@ class Runtime:
                 if watch is not None:
                     last = (trace_terms[-1], trace_total[-1]) if chosen is not None else (None,) * 2
                     watch(t, pos, state, none_fired, *last)
-                final_inside = inside
+                final_inside = inside if small is None else np.array([inside])
                 break
             # Stopped trials keep their last state, as they would if they had run alone.
             fired = self._fired
