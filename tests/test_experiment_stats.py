@@ -9,7 +9,7 @@ import pytest
 from scipy import stats as st
 
 from pushpull.experiment import stats
-from pushpull.experiment.analysis import Run, Trial, analyse, team_label
+from pushpull.experiment.analysis import ALPHA, Run, Trial, analyse, team_label
 from pushpull.experiment.published import published
 
 
@@ -69,9 +69,9 @@ def test_means_test_known_answers():
 
 
 def test_thirty_cells_limit_is_the_chi2_quantile():
-    from pushpull.experiment.verdict import stats_critical
+    from pushpull.experiment.verdict import CELLS
 
-    assert stats_critical() == pytest.approx(43.77, abs=0.005)
+    assert stats.chi2_critical(CELLS, ALPHA) == pytest.approx(43.77, abs=0.005)
 
 
 def test_pairwise_is_one_holm_family():

@@ -147,6 +147,11 @@ class MeansTest:
         return [i for i, c in enumerate(self.cells) if c.p_holm < self.alpha]
 
 
+def chi2_critical(df: int, alpha: float) -> float:
+    """The chi2(df) quantile at 1 - alpha: the largest sum of df squared z scores chance explains."""
+    return float(st.chi2.ppf(1.0 - alpha, df))
+
+
 def means_test(
     run: Sequence[tuple[float, float, int]],
     paper: Sequence[tuple[float, float, int]],
@@ -174,7 +179,7 @@ def means_test(
         tests,
         x2,
         df,
-        float(st.chi2.ppf(1.0 - alpha, df)) if df else math.nan,
+        chi2_critical(df, alpha) if df else math.nan,
         float(st.chi2.sf(x2, df)) if df else math.nan,
         alpha,
     )

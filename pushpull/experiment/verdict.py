@@ -84,7 +84,7 @@ class Verdict:
         missed = self.findings_missed()
         return [
             (
-                f"X2 at most chi2({CELLS}, .95) = {stats_critical():.2f}",
+                f"X2 at most chi2({CELLS}, .95) = {stats.chi2_critical(CELLS, ALPHA):.2f}",
                 self.x2_ok,
                 x2 + ("" if len(self.cells) >= CELLS else f"; {CELLS} cells are needed"),
             ),
@@ -114,13 +114,6 @@ class Verdict:
         if any(m is False for m in met):
             return False
         return None if any(m is None for m in met) else True
-
-
-def stats_critical(df: int = CELLS, alpha: float = ALPHA) -> float:
-    """chi2(df) quantile at 1 - alpha (43.77 for the 30 cells)."""
-    from scipy.stats import chi2
-
-    return float(chi2.ppf(1.0 - alpha, df))
 
 
 def _same_design(a: Analysis, b: Analysis) -> bool:
