@@ -28,10 +28,7 @@ class CellVerdict:
     key: Key
     test: stats.CellTest
     paper_sd_printed: bool  # False: the paper prints no sd, the run's stands in
-
-    @property
-    def significant(self) -> bool:
-        return self.test.p_holm < ALPHA
+    significant: bool  # among the means test's Holm-significant cells
 
 
 @dataclass
@@ -166,7 +163,9 @@ def verdict(runs: list[Analysis], pub: Published) -> Verdict:
     if not keys:
         return out
     out.test = stats.means_test(run_side, paper_side, floors, ALPHA)
+    flagged = set(out.test.significant)
     out.cells = [
-        CellVerdict(k, c, p) for k, c, p in zip(keys, out.test.cells, printed, strict=True)
+        CellVerdict(k, c, p, i in flagged)
+        for i, (k, c, p) in enumerate(zip(keys, out.test.cells, printed, strict=True))
     ]
     return out
