@@ -74,6 +74,15 @@ def test_thirty_cells_limit_is_the_chi2_quantile():
     assert stats.chi2_critical(CELLS, ALPHA) == pytest.approx(43.77, abs=0.005)
 
 
+def test_verdict_counts_are_the_papers():
+    from pushpull.experiment.verdict import CELLS, FINDINGS
+
+    pub = published()
+    means = [c for m in pub.proportion.values() for o in m.values() for c in o.values()]
+    assert sum(c[0] is not None for c in means) == CELLS
+    assert len(pub.findings) == FINDINGS
+
+
 def test_pairwise_is_one_holm_family():
     groups = {"a": [1, 2, 3, 4, 5], "b": [6, 7, 8, 9, 10], "c": [1, 2, 3, 4, 6]}
     pairs = stats.pairwise_mann_whitney(groups)

@@ -28,7 +28,7 @@ from pushpull.experiment.figures import (
     steps_figure,
 )
 from pushpull.experiment.published import Published, published
-from pushpull.experiment.verdict import CELLS, Verdict, verdict
+from pushpull.experiment.verdict import CELLS, FINDINGS, MIN_TRIALS, Verdict, verdict
 from pushpull.output import write_atomic
 
 
@@ -304,7 +304,7 @@ def summary(v: Verdict, pub: Published) -> list[str]:
             f"make {100 * share:.0f}% of X2."
         )
     missed = v.findings_missed()
-    if v.findings < 6:
+    if v.findings < FINDINGS:
         out.append(f"Only {v.findings} of the paper's six findings can be checked in this design.")
     elif missed:
         by: dict[str, list[str]] = {}
@@ -321,10 +321,10 @@ def summary(v: Verdict, pub: Published) -> list[str]:
         out.append(f"All {v.findings} findings hold at every seed.")
     if len(v.cells) < CELLS:
         out.append(f"The run has {len(v.cells)} of the paper's {CELLS} cells, so it is not judged.")
-    if v.cells and v.min_trials < 40:
+    if v.cells and v.min_trials < MIN_TRIALS:
         out.append(
-            f"A cell has {v.min_trials} trials; the verdict needs 40: give the report a run of "
-            "the experiment at another seed as well (`experiment run ... --seed N`)."
+            f"A cell has {v.min_trials} trials; the verdict needs {MIN_TRIALS}: give the report a "
+            "run of the experiment at another seed as well (`experiment run ... --seed N`)."
         )
     if v.left_out:
         out.append("Not pooled: " + "; ".join(v.left_out) + ".")

@@ -18,6 +18,7 @@ from pushpull.experiment.analysis import ALPHA, Analysis, Key
 from pushpull.experiment.published import Published
 
 CELLS = 30  # the published means of Tables 1 and 2
+FINDINGS = 6  # the findings the paper's text reports
 MIN_TRIALS = 40  # per cell, pooled: two seeds of the paper's 20
 
 
@@ -92,7 +93,7 @@ class Verdict:
             ),
             (
                 "every finding holds at every seed",
-                None if not self.runs or self.findings < 6 else not missed,
+                None if not self.runs or self.findings < FINDINGS else not missed,
                 f"{self.findings * len(self.runs) - len(missed)} of "
                 f"{self.findings * len(self.runs)} (finding, seed) pairs",
             ),
