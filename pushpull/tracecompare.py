@@ -25,7 +25,8 @@ if TYPE_CHECKING:  # numpy and the trace reader load when a comparison runs, not
 
     from pushpull.traceplot import Trace
 
-RUN_FORMAT = "pushpull-robotarium-run"  # the "format" of an exported script's data file
+# An exported Robotarium script's data file and its "format" (the export reads both from here)
+RUN_FORMAT = "pushpull-robotarium-run"
 RUN_FILE = "pushpull_run.json"
 VERDICT_WORDS = ("No errors", "No hard errors", "Errors detected", "will NOT run")
 

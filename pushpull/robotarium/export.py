@@ -30,6 +30,7 @@ from pushpull.robotarium.target import (
 )
 from pushpull.run import world_info
 from pushpull.spec import Scenario
+from pushpull.tracecompare import RUN_FILE, RUN_FORMAT
 from pushpull.triggers import (
     After,
     AllInRegion,
@@ -43,7 +44,6 @@ from pushpull.triggers import (
 )
 
 TEMPLATES = Path(__file__).resolve().parent.parent / "templates" / "robotarium"
-DATA_FILE = "pushpull_run.json"  # what the exported script writes: declare it as a data file
 #: The files an export writes into its folder.
 EXPORT_FILES = ("main.py", "README.md")
 
@@ -204,7 +204,8 @@ def render(scenario: Scenario, seed: int | None = None, steps: int | None = None
         "seconds": math.ceil(steps * limits.time_step),
         "team": pprint.pformat(data, width=99, sort_dicts=False),
         "world": pprint.pformat(world_info(team), width=99, sort_dicts=False),
-        "data_file": DATA_FILE,
+        "data_file": RUN_FILE,  # what the exported script writes: declare it as a data file
+        "run_format": RUN_FORMAT,
         "startup_spacing": f"{startup_spacing():.2f}",
         "n_marks": team.measure_agents.stop - team.measure_agents.start,
         "poses": pprint.pformat(poses.tolist(), width=99),  # repr: every bit of each float
