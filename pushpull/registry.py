@@ -177,7 +177,7 @@ class Registry:
             declared_by_pushpull: set[str] = set()
             mine = [ep for ep in installed if ep.group == group]
             for ep in sorted(mine, key=lambda e: (e.name, e.provider)):
-                provider, version = ep.provider, ep.version
+                provider = ep.provider
                 if _normalized(provider) == _normalized(DISTRIBUTION):
                     declared_by_pushpull.add(ep.name)
                 elif _normalized(provider) in off:
@@ -187,7 +187,7 @@ class Registry:
                         f"its distribution {provider} is disabled by {DISABLE_VARIABLE}",
                     )
                     continue
-                entry = self._load_one(kind, ep, provider, version, ep.load)
+                entry = self._load_one(kind, ep)
                 if entry is not None:
                     offers.setdefault(entry.name, []).append(entry)
             for obj in _builtins(kind):
@@ -195,7 +195,7 @@ class Registry:
                     ep = EntryPoint(
                         obj.name, _source(obj), group, DISTRIBUTION, _own_version(), lambda o=obj: o
                     )
-                    entry = self._load_one(kind, ep, DISTRIBUTION, ep.version, ep.load)
+                    entry = self._load_one(kind, ep)
                     if entry is not None:
                         offers.setdefault(obj.name, []).append(entry)
             table = self._table(kind)
@@ -213,16 +213,16 @@ class Registry:
                     )
         return added
 
-    def _load_one(self, kind: str, ep: EntryPoint, provider: str, version: str, load):
+    def _load_one(self, kind: str, ep: EntryPoint) -> Entry | None:
         """The checked entry for one entry point, or None (and a recorded problem)."""
 
         def fail(cause: str) -> None:
-            problem = PluginProblem(kind, ep.name, ep.value, provider, version, cause)
+            problem = PluginProblem(kind, ep.name, ep.value, ep.provider, ep.version, cause)
             self.problems.append(problem)
             self._unusable.setdefault((kind, ep.name), f"its plugin could not be loaded: {problem}")
 
         try:
-            obj = load()
+            obj = ep.load()
         except Exception as exc:  # a plugin's import may fail in any way
             return fail(f"failed to import: {type(exc).__name__}: {exc}")
         reasons = contract_problems(kind, obj)
@@ -233,7 +233,7 @@ class Registry:
                 f"the entry point is named '{ep.name}' but the class's name is '{obj.name}'; "
                 "missions use the class's name, so make the two the same"
             )
-        return Entry(obj.name, kind, obj, provider, version, ep.value)
+        return Entry(obj.name, kind, obj, ep.provider, ep.version, ep.value)
 
     def get(self, kind: str, name: str, also_known: Iterable[str] = ()) -> Entry:
         """The entry for `name`, or UnknownName with a message that names the fix.
