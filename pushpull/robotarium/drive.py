@@ -134,11 +134,12 @@ def find_rps() -> Rps:
     startup = None
     if callable(getattr(cls, "initialize", None)):
         startup = startup_spacing(getattr(barriers, "create_uni_barrier_certificate", None))
+    version = _version(robotarium)
     if generation == "2.x":  # its limits are class constants: refuse now, not mid-run
-        Limits.of(cls, f"rps {_version(robotarium)} (2.x)")
+        Limits.of(cls, f"rps {version} (2.x)")
     return Rps(
         generation=generation,
-        version=_version(robotarium),
+        version=version,
         Robotarium=cls,
         barrier_factory=getattr(barriers, barrier_name),
         barrier_name=barrier_name,
