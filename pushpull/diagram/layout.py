@@ -702,6 +702,7 @@ def _circular_at(g: nx.DiGraph, style: Style, radius: float) -> Drawing:
         ie = initial_edge(init, cands[0])
     d.edges.append(ie)
     lines = [e for e in d.edges if e.kind == "transition"]
+    points: dict[int, list[Pt]] = {}  # each line's points: the curves are fixed from here on
     for e, seg, side in pending:
         lab = e.label
         assert lab is not None
@@ -716,7 +717,7 @@ def _circular_at(g: nx.DiGraph, style: Style, radius: float) -> Drawing:
                     lab.x, lab.y = x + nx_ * dist, y + ny_ * dist
                     lab.align = "center" if abs(nx_) < 0.7 else ("left" if nx_ > 0 else "right")
                     if not _label_conflicts(lab, d, placed, None) and not nearer_line(
-                        lab, e, lines
+                        lab, e, lines, points
                     ):
                         spot = (lab.x, lab.y)
                         break
