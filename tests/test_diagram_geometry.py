@@ -322,3 +322,20 @@ def test_circular_team_panels_are_as_tall_as_their_content(teams):
                     ys += [e.label.rect[1], e.label.rect[3]]
         spare = (panel.rect[3] - panel.rect[1]) - (max(ys) - min(ys))
         assert spare <= 2 * PANEL_PAD + panel.title.h + 2 + 2 * d.margin + 0.5, role
+
+
+def test_layered_without_lines_places_the_states_and_ranks_of_the_full_drawing(missions):
+    """The team view levels its panels by the ranks of a drawing made without lines: the
+    states and ranks are those of the full drawing, and no line is routed."""
+    from pushpull.diagram.layout import layered
+
+    style = Options().style()
+    for name, g in missions.items():
+        for direction in ("LR", "TB"):
+            full = layered(g, style, direction)
+            bare = layered(g, style, direction, lines=False)
+            assert bare.ranks == full.ranks, name
+            assert not bare.edges, name
+            assert {n: (s.x, s.y) for n, s in bare.nodes.items()} == {
+                n: (s.x, s.y) for n, s in full.nodes.items()
+            }, name

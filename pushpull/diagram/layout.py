@@ -316,12 +316,19 @@ def _snap(ranks: list[list[_V]], tol: float = 10.0) -> None:
 
 
 def layered(
-    g: nx.DiGraph, style: Style, direction: str = "LR", centres: list[float] | None = None
+    g: nx.DiGraph,
+    style: Style,
+    direction: str = "LR",
+    centres: list[float] | None = None,
+    *,
+    lines: bool = True,
 ) -> Drawing:
     """A layered drawing of a mission graph, ranks running left to right (LR) or down (TB).
 
     `centres` places the ranks (at least as far apart as this graph needs): the team view
     passes every role the same, so that states of the same rank are level across the panels.
+    With `lines` False the drawing stops once the states are placed: their ranks, no lines
+    (what the team view reads to level the ranks, without routing every line twice).
     """
     shapes = node_shapes(g, style)
     lr = direction == "LR"
@@ -454,6 +461,8 @@ def layered(
     for n, s in shapes.items():
         v = verts[n]
         s.x, s.y = to_xy(centre[v.rank], v.pos)
+    if not lines:
+        return Drawing(shapes, [], style, ranks=centre)
 
     def route(c: _Chain, smooth: bool, tight: bool, f: float) -> list[Seg]:
         """The chain's curve (see `_curve`): straight under its label (across the label's
@@ -792,11 +801,11 @@ def team(g: nx.DiGraph, style: Style, layout: str = "layered", direction: str = 
             if data["kind"] in ("transition", "enter") and u in sub and v in sub
         )
         drawings.append((role, sub))
-    if layout == "layered" and not stacked:
-        # Level the ranks across the panels: each gap as wide as the widest role needs it.
+    levelled = layout == "layered" and not stacked  # ranks level across the panels
+    if levelled:  # each gap between ranks as wide as the widest role needs it
         gaps: list[float] = []
         for _, sub in drawings:
-            at = layered(sub, style, direction).ranks
+            at = layered(sub, style, direction, lines=False).ranks
             for i, (a, b) in enumerate(itertools.pairwise(at)):
                 if i < len(gaps):
                     gaps[i] = max(gaps[i], b - a)
@@ -818,11 +827,11 @@ def team(g: nx.DiGraph, style: Style, layout: str = "layered", direction: str = 
     cursor = 0.0
     frames = []
     # Side by side, the ranks start at one height in every panel: under the tallest top.
-    top = max(d.bounds()[3] for _, d in parts)
-    for role, d in parts:
+    bounds = [d.bounds() for _, d in parts]
+    top = max(b[3] for b in bounds)
+    for (role, d), (x0, y0, x1, y1) in zip(parts, bounds, strict=True):
         head = make_label([role], style, style.size, "bold")
-        x0, y0, x1, y1 = d.bounds()
-        if layout == "layered" and not stacked:  # ranks levelled across the panels
+        if levelled:
             y1 = top
         w = max(x1 - x0, head.w) + 2 * PANEL_PAD
         hgt = (y1 - y0) + 2 * PANEL_PAD + head.h + 2
