@@ -27,7 +27,7 @@ import os
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -78,7 +78,6 @@ class Outcome:
     test: Verdict | None = None
     report: Path | None = None
     ran: int = 0  # evaluations run now (the others were read back)
-    notes: list[str] = field(default_factory=list)
 
 
 def optimizer_available(name: str) -> bool:
