@@ -36,7 +36,7 @@ import yaml
 from pushpull.experiment.analysis import analyse, read_run
 from pushpull.experiment.published import published
 from pushpull.experiment.runner import make_plan, run
-from pushpull.experiment.spec import Experiment, OpenParameter, load_experiment
+from pushpull.experiment.spec import Experiment, OpenParameter, admits, load_experiment
 from pushpull.experiment.store import StoreError
 from pushpull.experiment.verdict import Verdict, verdict
 from pushpull.output import write_atomic
@@ -595,8 +595,8 @@ def _fixed_value(prm: OpenParameter, text: Any) -> Any:
         value = _value(prm, float(text))
     except ValueError:
         raise CalibrationError(f"--fix {prm.name}={text}: not a number") from None
-    low, high = prm.range
-    if not low <= value <= high:
+    if not admits(prm, value):
+        low, high = prm.range
         raise CalibrationError(f"--fix {prm.name}={text}: outside its range [{low:g}, {high:g}]")
     return value
 

@@ -293,7 +293,7 @@ def load_experiment(path: str | Path) -> Experiment:
     return Experiment(spec, path, doc, scenario_file, expand(common, levels))
 
 
-def _admits(prm: OpenParameter, value: object) -> bool:
+def admits(prm: OpenParameter, value: object) -> bool:
     """Whether `value` is one the open parameter may take."""
     if prm.choices is not None:
         return value in prm.choices
@@ -330,7 +330,7 @@ def _calibration_problems(
                 out.append(doc.problem((*at, i, "range"), "an integer range has whole ends"))
         elif prm.integer or prm.log:
             out.append(doc.problem((*at, i), "integer and log go with range, not choices"))
-        if prm.start is not None and not _admits(prm, prm.start):
+        if prm.start is not None and not admits(prm, prm.start):
             out.append(doc.problem((*at, i, "start"), "start lies outside the range or choices"))
         place = (*at, i, "set") if isinstance(prm.set, str) else None
         for j, text in enumerate(prm.paths):
