@@ -12,7 +12,7 @@ import pytest
 from pushpull.behaviors import AvoidObstacle
 from pushpull.compile import compile_team
 from pushpull.experiment import batching
-from pushpull.experiment.runner import make_plan, run, run_batch, run_condition
+from pushpull.experiment.runner import make_plan, obstacles_of, run, run_batch, run_condition
 from pushpull.experiment.spec import load_experiment
 from pushpull.experiment.store import read_rows
 from pushpull.obstacles import Obstacles
@@ -97,6 +97,18 @@ def test_a_mixed_batch_gives_each_trial_its_own_numbers(tmp_path, root, method):
         assert np.array_equal(r.occupancy[part], one.occupancy)
     # The obstacles mattered: the runs with and without them differ.
     assert not np.array_equal(alone[0][0], alone[1][0])
+
+
+def test_obstacles_of_a_scenario_are_its_compiled_worlds(tmp_path, root):
+    exp = load_experiment(_experiment(tmp_path, root))
+    for cond in exp.conditions:
+        sc, _ = exp.load(cond)
+        world = compile_team(sc).world
+        for got, want in zip(
+            obstacles_of(sc.spec), (world.obstacle_centers, world.obstacle_radii), strict=True
+        ):
+            assert got.dtype == want.dtype and got.shape == want.shape
+            assert np.array_equal(got, want)
 
 
 def test_run_batch_rows_are_the_conditions_own(tmp_path, root):

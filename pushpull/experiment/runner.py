@@ -24,6 +24,8 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any, TextIO
 
+import numpy as np
+
 from pushpull import DISTRIBUTION, admission
 from pushpull.admission import HEADROOM, ROW, Estimate, admit, estimate_run
 from pushpull.compile import compile_team
@@ -165,8 +167,7 @@ def run_batch(
         team = compile_team(loaded[0])
         obstacles, order, trial_seeds = [], [], []
         for (index, trials), scenario in zip(parts, loaded, strict=True):
-            world = compile_team(scenario).world
-            obstacles += [(world.obstacle_centers, world.obstacle_radii)] * len(trials)
+            obstacles += [obstacles_of(scenario.spec)] * len(trials)
             order += trials
             trial_seeds += [seeds[index]] * len(trials)
         team.world.trial_obstacles = Obstacles.per_trial(obstacles)
@@ -185,6 +186,13 @@ def run_batch(
         out.append((index, rows, seconds * len(trials) / len(order)))
         start += len(trials)
     return out
+
+
+def obstacles_of(spec: ScenarioSpec) -> tuple[np.ndarray, np.ndarray]:
+    """A scenario's obstacle centres [K, 2] and radii [K], the arrays its compiled world has
+    (pushpull.compile.compile_team), without compiling its team."""
+    centers = np.array([o.center for o in spec.obstacles], float).reshape(-1, 2)
+    return centers, np.array([o.radius for o in spec.obstacles], float)
 
 
 def _trials_of(result: RunResult, sl: slice) -> RunResult:
