@@ -199,7 +199,6 @@ def _trials_of(result: RunResult, sl: slice) -> RunResult:
     """The part of a batch's result that belongs to the trials `sl` (a run without traces)."""
     return dataclasses.replace(
         result,
-        seed=result.seed,
         trials=result.trials[sl],
         steps_run=result.steps_run[sl],
         all_in_step=result.all_in_step[sl],
