@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import signal
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 from pushpull.cliargs import add_force, print_problems, whole_number
@@ -35,13 +37,20 @@ def _interrupt(signum, frame):
     raise KeyboardInterrupt
 
 
-def cmd_run(args: argparse.Namespace) -> int:
-    # SIGTERM ends a run as Ctrl-C does, from the start: the rows saved are kept and counted.
+@contextlib.contextmanager
+def _sigterm_as_ctrl_c() -> Iterator[None]:
+    """Within it SIGTERM raises KeyboardInterrupt as Ctrl-C does; the old handler is put back."""
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
-        return _run(args)
+        yield
     finally:
         signal.signal(signal.SIGTERM, previous)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    # SIGTERM ends a run as Ctrl-C does, from the start: the rows saved are kept and counted.
+    with _sigterm_as_ctrl_c():
+        return _run(args)
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -164,35 +173,33 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     from pushpull.experiment.store import StoreError
 
     scheduler = args.scheduler or os.environ.get(ENV) or None
-    previous = signal.signal(signal.SIGTERM, _interrupt)
-    try:
-        outcome = calibrate(
-            args.experiment,
-            Path(args.out),
-            optimizer=args.optimizer,
-            evaluations=args.evaluations,
-            trials=args.trials,
-            fixed=dict(args.fix or []),
-            levels={name: value.split(",") for name, value in args.levels or []},
-            workers=args.workers,
-            scheduler=scheduler,
-            stream=None if args.quiet else sys.stderr,
-        )
-    except (CalibrationError, StoreError, ClusterError) as exc:
-        print(f"pushpull: error: {exc}", file=sys.stderr)
-        return 2
-    except ConditionFailed as exc:
-        print(f"pushpull: error: {exc}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        print(
-            f"pushpull: interrupted: the evaluations made are in {Path(args.out) / 'history.csv'}; "
-            "run the same command again to go on",
-            file=sys.stderr,
-        )
-        return 130
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+    with _sigterm_as_ctrl_c():
+        try:
+            outcome = calibrate(
+                args.experiment,
+                Path(args.out),
+                optimizer=args.optimizer,
+                evaluations=args.evaluations,
+                trials=args.trials,
+                fixed=dict(args.fix or []),
+                levels={name: value.split(",") for name, value in args.levels or []},
+                workers=args.workers,
+                scheduler=scheduler,
+                stream=None if args.quiet else sys.stderr,
+            )
+        except (CalibrationError, StoreError, ClusterError) as exc:
+            print(f"pushpull: error: {exc}", file=sys.stderr)
+            return 2
+        except ConditionFailed as exc:
+            print(f"pushpull: error: {exc}", file=sys.stderr)
+            return 1
+        except KeyboardInterrupt:
+            print(
+                "pushpull: interrupted: the evaluations made are in "
+                f"{Path(args.out) / 'history.csv'}; run the same command again to go on",
+                file=sys.stderr,
+            )
+            return 130
     print(f"{len(outcome.evaluations)} evaluations ({outcome.ran} now) in {outcome.folder}")
     if outcome.best is not None:
         print(f"best on the training seeds: X2 = {outcome.best.x2:.1f}, {outcome.best.params}")
