@@ -113,6 +113,9 @@ def test_fix_holds_an_open_parameter(tmp_path):
         calibrate(f, tmp_path / "other", fixed={"speed": "1"}, stream=None)
     with pytest.raises(CalibrationError, match="outside its range"):
         calibrate(f, tmp_path / "other", fixed={"persistence": "9"}, stream=None)
+    for text in ("inf", "-inf"):  # a whole-number parameter: no integer to round to
+        with pytest.raises(CalibrationError, match=f"persistence={text}: outside its range"):
+            calibrate(f, tmp_path / "other", fixed={"persistence": text}, stream=None)
 
 
 def test_another_calibration_in_the_folder_is_refused(tmp_path):

@@ -592,7 +592,9 @@ def _fixed_value(prm: OpenParameter, text: Any) -> Any:
             f"({', '.join(str(c) for c in prm.choices)})"
         )
     try:
-        value = _value(prm, float(text))
+        number = float(text)
+        # An infinity is no whole number to round to; the range check below refuses it.
+        value = number if math.isinf(number) else _value(prm, number)
     except ValueError:
         raise CalibrationError(f"--fix {prm.name}={text}: not a number") from None
     if not admits(prm, value):
