@@ -144,6 +144,11 @@ def test_bad_calibration_sections_are_located_errors(tmp_path, capsys):
     - name: both
       set: {PERSISTENCE}
       why: neither range nor choices
+    - name: unbounded
+      set: {PERSISTENCE.replace("persistence", "hold")}
+      range: [1, .inf]
+      integer: true
+      why: no end
 """,
     )
     assert main(["experiment", "calibrate", str(f), "--out", str(tmp_path / "c")]) == 2
@@ -151,6 +156,7 @@ def test_bad_calibration_sections_are_located_errors(tmp_path, capsys):
     assert "mini.yaml:" in err
     assert "factor 'team' sets this" in err
     assert "low < high" in err
+    assert "a range has finite ends" in err
     assert "give either range or choices" in err
     assert "seed 1 is also a training seed" in err
     assert not (tmp_path / "c").exists()

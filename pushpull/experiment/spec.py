@@ -7,6 +7,7 @@ one level per factor; each runs `trials` trials of at most `steps` steps.
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -324,6 +325,8 @@ def _calibration_problems(
             low, high = prm.range
             if not low < high:
                 out.append(doc.problem((*at, i, "range"), "range is [low, high] with low < high"))
+            elif not (math.isfinite(low) and math.isfinite(high)):
+                out.append(doc.problem((*at, i, "range"), "a range has finite ends"))
             elif prm.log and low <= 0:
                 out.append(doc.problem((*at, i, "range"), "a log scale needs low > 0"))
             elif prm.integer and (low != int(low) or high != int(high)):
