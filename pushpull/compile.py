@@ -9,7 +9,7 @@ import numpy as np
 from pushpull.behaviors.base import Behavior, BindError
 from pushpull.errors import Problem, SpecError
 from pushpull.registry import Registry, default_registry
-from pushpull.spec import Blocks, Mission, Origin, Scenario, TriggerNode
+from pushpull.spec import Blocks, Mission, Origin, Scenario, ScenarioSpec, TriggerNode
 from pushpull.triggers import Combined, InScope, StateTable, Trigger
 from pushpull.world import Region, World
 
@@ -70,6 +70,13 @@ class Team:
         return out if self.stop_when is None else [*out, self.stop_when]
 
 
+def obstacles_of(spec: ScenarioSpec) -> tuple[np.ndarray, np.ndarray]:
+    """A scenario's obstacle centres [K, 2] and radii [K], as its world holds them (also for
+    an experiment's batch, which reads them without compiling a team per condition)."""
+    centers = np.array([o.center for o in spec.obstacles], float).reshape(-1, 2)
+    return centers, np.array([o.radius for o in spec.obstacles], float)
+
+
 def _attributes(scenario: Scenario, roles: dict[str, slice], n: int) -> dict[str, np.ndarray]:
     out: dict[str, np.ndarray] = {}
     for role, rs in scenario.spec.team.items():
@@ -125,11 +132,12 @@ def compile_team(scenario: Scenario, registry: Registry | None = None) -> Team:
         start += rs.count
     n = start
     x0, y0 = (float(v) for v in spec.arena.origin)
+    centers, radii = obstacles_of(spec)
     world = World(
         bounds=(x0, y0, x0 + spec.arena.width, y0 + spec.arena.height),
         regions={k: Region(np.asarray(c.center, float), c.radius) for k, c in spec.regions.items()},
-        obstacle_centers=np.array([o.center for o in spec.obstacles], float).reshape(-1, 2),
-        obstacle_radii=np.array([o.radius for o in spec.obstacles], float),
+        obstacle_centers=centers,
+        obstacle_radii=radii,
         roles=roles,
         attributes=_attributes(scenario, roles, n),
     )

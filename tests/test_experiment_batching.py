@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from pushpull.behaviors import AvoidObstacle
-from pushpull.compile import compile_team
+from pushpull.compile import compile_team, obstacles_of
 from pushpull.experiment import batching
-from pushpull.experiment.runner import make_plan, obstacles_of, run, run_batch, run_condition
+from pushpull.experiment.runner import make_plan, run, run_batch, run_condition
 from pushpull.experiment.spec import load_experiment
 from pushpull.experiment.store import read_rows
 from pushpull.obstacles import Obstacles

@@ -24,11 +24,9 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any, TextIO
 
-import numpy as np
-
 from pushpull import DISTRIBUTION, admission
 from pushpull.admission import HEADROOM, ROW, Estimate, admit, estimate_run
-from pushpull.compile import compile_team
+from pushpull.compile import compile_team, obstacles_of
 from pushpull.errors import SpecError
 from pushpull.experiment.batching import Batch, batch_key, plan_batches
 from pushpull.experiment.grid import Condition
@@ -186,13 +184,6 @@ def run_batch(
         out.append((index, rows, seconds * len(trials) / len(order)))
         start += len(trials)
     return out
-
-
-def obstacles_of(spec: ScenarioSpec) -> tuple[np.ndarray, np.ndarray]:
-    """A scenario's obstacle centres [K, 2] and radii [K], the arrays its compiled world has
-    (pushpull.compile.compile_team), without compiling its team."""
-    centers = np.array([o.center for o in spec.obstacles], float).reshape(-1, 2)
-    return centers, np.array([o.radius for o in spec.obstacles], float)
 
 
 def _trials_of(result: RunResult, sl: slice) -> RunResult:
