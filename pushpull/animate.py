@@ -12,6 +12,7 @@ import math
 import os
 import tempfile
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -28,6 +29,9 @@ from pushpull.traceplot import (
     path_order,
     state_runs,
 )
+
+if TYPE_CHECKING:
+    from matplotlib.lines import Line2D
 
 FORMATS = ("gif", "mp4", "html")
 WIDTH_PX = 800  # frame width; the height follows the arena's shape
@@ -131,7 +135,7 @@ class Animator:
         h_px = 16 * math.ceil(h_in * dpi / 16)  # video encoders want sizes in blocks of 16
         # A Figure of its own on an Agg canvas: pyplot's global state is left alone.
         self.fig = Figure(figsize=(w_in, h_px / dpi), dpi=dpi, layout="constrained")
-        FigureCanvasAgg(self.fig)
+        self._canvas = FigureCanvasAgg(self.fig)  # the figure's canvas, as its Agg self
         self.ax = ax = self.fig.add_subplot()
         draw_arena(ax, world, fontsize=TEXT_PT)
         ax.set_xlabel("x (m)", fontsize=TEXT_PT)
@@ -161,7 +165,7 @@ class Animator:
                 )
                 self._groups.append((np.arange(a, b), sc))
         # Trails: one polyline per stretch an agent spends in one state, in that state's colour.
-        self._trails: list[tuple[int, int, int, object]] = []  # (agent, first, last step, line)
+        self._trails: list[tuple[int, int, int, Line2D]] = []  # (agent, first, last step, line)
         if trails:  # the most numerous role underneath, so that it hides no lone robot's trail
             for i in path_order(trace):
                 for a, b in state_runs(trace.state[:, i]):
@@ -188,7 +192,7 @@ class Animator:
         )
         self.fig.canvas.draw()
         self.fig.set_layout_engine("none")  # freeze the layout: every frame lines up
-        self._background = self.fig.canvas.copy_from_bbox(self.fig.bbox)
+        self._background = self._canvas.copy_from_bbox(self.fig.bbox)
 
     @property
     def size(self) -> tuple[int, int]:
@@ -203,7 +207,7 @@ class Animator:
 
     def frame(self, t: int) -> np.ndarray:
         """[height, width, 3] uint8: the picture at step `t`."""
-        canvas, trace = self.fig.canvas, self.trace
+        canvas, trace = self._canvas, self.trace
         canvas.restore_region(self._background)
         for i, a, b, line in self._trails:
             if a < t:
@@ -213,7 +217,7 @@ class Animator:
                 self.ax.draw_artist(line)
         for idx, sc in self._groups:
             sc.set_offsets(trace.pos[t, idx])
-            sc.set_facecolors(self._rgba[t, idx])
+            sc.set_facecolor(self._rgba[t, idx])
             self.ax.draw_artist(sc)
         self._counter.set_text(f"step {t} / {trace.n_steps - 1}")
         self.ax.draw_artist(self._counter)
@@ -276,6 +280,7 @@ def _write_gif(frames, out: Path, fps: int, swatch: np.ndarray) -> None:
                     )
                 frame = Image.fromarray(rgb).quantize(palette=palette, dither=Image.Dither.NONE)
                 index = np.asarray(frame)
+                extra: dict[str, int]  # GIF options of this frame's part
                 if previous is None:
                     info = {"loop": 0, "duration": duration, "optimize": False}
                     header, _ = GifImagePlugin.getheader(frame, info=info)

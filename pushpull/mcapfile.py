@@ -63,9 +63,9 @@ def mcap_bytes(trace: Trace, style: Style) -> tuple[bytes, int]:
         fired = None if trace.fired is None else trace.fired[t]
         step_vectors = None if v is None else (v.values[t], v.total[t])
         ns, messages = scene.messages(t, trace.pos[t], trace.state[t], fired, step_vectors)
-        for topic, msg in messages.items():
+        for name, msg in messages.items():
             data = json.dumps(msg, separators=(",", ":")).encode()
-            writer.add_message(channels[topic], log_time=ns, data=data, publish_time=ns, sequence=t)
+            writer.add_message(channels[name], log_time=ns, data=data, publish_time=ns, sequence=t)
             count += 1
     writer.finish()
     return buf.getvalue(), count
@@ -132,7 +132,8 @@ def read_mcap(path: str | Path) -> Trace:
                 "'pushpull mission run --record FILE.mcap'"
             )
         world = json.loads(meta["world"])
-        rows, vec_rows = [], []
+        rows: list[dict[str, Any]] = []
+        vec_rows: list[dict[str, Any]] = []
         for _, channel, message in reader.iter_messages(topics=[ROBOTS.topic, VECTORS.topic]):
             (rows if channel.topic == ROBOTS.topic else vec_rows).append(json.loads(message.data))
     except SpecError:

@@ -469,7 +469,7 @@ class Scene:
                     "transition": self._transition(i, None if fired is None else int(fired[i])),
                 }
             )
-        out = {
+        out: dict[str, dict[str, Any]] = {
             SCENE.topic: {"deletions": [], "entities": entities},
             POSES.topic: {"timestamp": _time(ns), "frame_id": FRAME, "poses": poses},
             ROBOTS.topic: {"timestamp": _time(ns), "step": t, "robots": robots},

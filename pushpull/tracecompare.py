@@ -71,7 +71,7 @@ class Run:
         import numpy as np
 
         n = len(self.measured())
-        hits = np.flatnonzero(self.in_region() == n) if n else []
+        hits: np.ndarray | list[int] = np.flatnonzero(self.in_region() == n) if n else []
         return int(hits[0]) if len(hits) else None
 
     def time_in_state(self) -> dict[str, dict[str, int]]:
@@ -139,7 +139,9 @@ def _load_robot_file(path: Path) -> Run:
         if bad.any():
             t, i = np.argwhere(bad)[0]
             raise _bad(name, f"states[{t}][{a + i}] is not a state of {role}")
-    measure = data.get("measure") if isinstance(data.get("measure"), dict) else {}
+    measure = data.get("measure")
+    if not isinstance(measure, dict):
+        measure = {}
     role, region = str(measure.get("role", "mark")), str(measure.get("region", "goal"))
     if region not in world["regions"] or role not in world["roles"]:
         raise _bad(name, f"measure names role '{role}' and region '{region}', not in its world")

@@ -76,14 +76,17 @@ def choose_steps(trace: Trace, robot: int, k: int = 4) -> list[int]:
     return sorted(chosen)[:k]
 
 
-def plot_vectors(trace: Trace, robot: int, steps: list[int] | None = None, style=None):
+def plot_vectors(
+    trace: Trace, robot: int, steps: list[int] | None = None, style: Style | None = None
+):
     """The figure (a matplotlib Figure of its own); see the module's docstring."""
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
 
-    style: Style = style or default_style()
+    style = style or default_style()
     check_request(trace, robot, steps, "trace")
     v = trace.vectors
+    assert v is not None  # check_request refuses a run without vectors
     r = v.row(robot)
     steps = steps or choose_steps(trace, robot)
     role = trace.agent_roles[robot]

@@ -134,8 +134,8 @@ def check_world(spec, doc: Located) -> list[Problem]:
 
 def _reachability(spec, doc: Located, bounds) -> list[Problem]:
     """The regions robots start in and the measured region: free of obstacles and connected."""
-    used = {rs.placement.uniform_in for rs in spec.team.values()} | {spec.measure.region}
-    used = [r for r in used if r in spec.regions]
+    named = {rs.placement.uniform_in for rs in spec.team.values()} | {spec.measure.region}
+    used = [r for r in named if r in spec.regions]
     if not used:
         return []
     free, cell_of = _free_grid(spec, bounds)
