@@ -110,6 +110,7 @@ def paper_cells(run: Run) -> tuple[dict[Key, list[Trial]], str]:
     cells: dict[Key, list[Trial]] = defaultdict(list)
     conditions: dict[Key, set[int]] = defaultdict(set)
     for t in run.trials:
+        assert t.marks is not None and t.team is not None  # refused above
         key = (t.marks, t.obstacle, t.team)
         cells[key].append(t)
         conditions[key].add(t.condition)

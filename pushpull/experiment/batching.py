@@ -50,7 +50,7 @@ def batch_key(condition: Condition, team: Team) -> str | None:
     """What a condition shares with every condition it may share a batch with: all its
     settings but the obstacles. None when it must run alone: a behaviour or trigger of its
     team reads the obstacles other than per trial (`per_trial_obstacles`)."""
-    parts = [leaf for expression in team.triggers() for leaf in expression.leaves()]
+    parts: list[object] = [leaf for expression in team.triggers() for leaf in expression.leaves()]
     parts += [b for role in team.roles for a in role.assemblages for b in a.behaviors]
     if not all(getattr(obj, "per_trial_obstacles", False) for obj in parts):
         return None

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 from pathlib import Path
+from typing import Any
 
 import matplotlib as mpl
 import numpy as np
@@ -17,7 +18,7 @@ from pushpull.output import write_atomic
 TEAMS = (*TEAMS_WITH_SHILLS, "1P")
 FORMATS = ("png", "svg")
 #: The paper's values: open diamonds, unlike anything drawn for the run (bars, lines, boxes).
-PAPER_MARK = {
+PAPER_MARK: dict[str, Any] = {
     "marker": "D",
     "markersize": 7,
     "markerfacecolor": "white",
@@ -48,14 +49,17 @@ def proportion_figure(a: Analysis, pub: Published, marks: int, folder: Path) -> 
     width = 0.8 / len(TEAMS)
     x = np.arange(len(OBSTACLES))
     for i, team in enumerate(TEAMS):
-        mean, sd, paper = [], [], []
+        mean: list[float] = []
+        sd: list[float] = []
+        paper: list[float] = []
         for obstacle in OBSTACLES:
             trials = a.cells.get((marks, obstacle, team), [])
             s = stats.describe([t.proportion for t in trials])
             mean.append(s.mean)
             sd.append(0.0 if np.isnan(s.sd) else s.sd)
             cell = pub.cell(marks, obstacle, team)
-            paper.append(cell[0] if cell else (0.0 if team == "1P" else np.nan))
+            value = cell[0] if cell else (0.0 if team == "1P" else np.nan)
+            paper.append(np.nan if value is None else value)  # unprinted: no mark
         pos = x - 0.4 + width * (i + 0.5)
         ax.bar(pos, mean, width, label=team, color=f"C{i}", alpha=0.85)
         ax.errorbar(pos, mean, yerr=sd, fmt="none", ecolor="0.35", elinewidth=1, capsize=0)

@@ -189,7 +189,8 @@ class Experiment:
 
 
 def _unique(items: list[str], what: str, doc: Located, paths: list[tuple]) -> list[Problem]:
-    out, seen = [], {}
+    out: list[Problem] = []
+    seen: dict[str, int] = {}  # name -> the line it is first given at
     for name, path in zip(items, paths, strict=True):
         if name in seen:
             out.append(
@@ -294,7 +295,7 @@ def load_experiment(path: str | Path) -> Experiment:
     return Experiment(spec, path, doc, scenario_file, expand(common, levels))
 
 
-def admits(prm: OpenParameter, value: object) -> bool:
+def admits(prm: OpenParameter, value: str | int | float | bool) -> bool:
     """Whether `value` is one the open parameter may take."""
     if prm.choices is not None:
         return value in prm.choices

@@ -15,7 +15,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from itertools import combinations
 
@@ -102,7 +102,7 @@ class Pairwise:
     p_adjusted: float
 
 
-def pairwise_mann_whitney(groups: dict[str, Sequence[float]]) -> list[Pairwise]:
+def pairwise_mann_whitney(groups: Mapping[str, Sequence[float]]) -> list[Pairwise]:
     """Every pair of groups compared by Mann-Whitney U, Holm-adjusted as one family."""
     pairs = list(combinations(groups, 2))
     tests = [mann_whitney(groups[a], groups[b]) for a, b in pairs]
