@@ -45,9 +45,9 @@ from scipy.spatial import cKDTree
 from pushpull import gridsearch
 from pushpull.compile import Team, compile_team
 from pushpull.neighbors import choose
+from pushpull.reference import REFERENCE_ENV
 from pushpull.runtime import Runtime
 from pushpull.sim import Simulator
-from pushpull.smallteam import REFERENCE_ENV
 from pushpull.spec import Scenario, load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent

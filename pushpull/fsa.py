@@ -21,8 +21,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from pydantic import BaseModel
-
+from pushpull.parameters import given
 from pushpull.registry import Registry, default_registry
 from pushpull.triggers import Combined, Trigger
 
@@ -127,12 +126,12 @@ def flatten(mission: Mission) -> Flat:
 class _Parameters(Trigger):
     """Stands in for a trigger whose `describe()` needs a world: shows `name(param=value)`."""
 
-    def __init__(self, name: str, params: BaseModel):
+    def __init__(self, name: str, params: Any):
         self.name = name
         self.params = params
 
     def describe(self) -> str:
-        shown = self.params.model_dump(exclude_defaults=True)
+        shown = given(self.params)
         if not shown:
             return self.name
         return f"{self.name}({', '.join(f'{k}={v}' for k, v in shown.items())})"

@@ -19,9 +19,10 @@ so the side grows until there are at most CELLS_PER_AGENT cells per agent.
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
+
+from pushpull.reference import reference_forced
 
 #: The grid has at most this many cells per agent (the cell side grows to keep it so).
 CELLS_PER_AGENT = 2.0
@@ -36,9 +37,7 @@ _missing = False  # Numba was looked for and is not installed
 
 def available() -> bool:
     """Whether the compiled searches run (Numba importable and PUSHPULL_REFERENCE unset)."""
-    from pushpull.smallteam import REFERENCE_ENV
-
-    if os.environ.get(REFERENCE_ENV, "") not in ("", "0"):
+    if reference_forced():
         return False
     return _load() is not None
 

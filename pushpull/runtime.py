@@ -10,8 +10,9 @@ import numpy as np
 from pushpull.behaviors.base import Behavior
 from pushpull.compile import Team
 from pushpull.neighbors import choose
+from pushpull.reference import reference_forced
 from pushpull.seeding import NOISE, ORDER, TRIGGERS, trial_rng, trial_seeds
-from pushpull.smallteam import SmallTeam, applies, reference_forced
+from pushpull.smallteam import SmallTeam, applies
 from pushpull.spec import Motion
 from pushpull.target import Target
 from pushpull.world import Percepts
@@ -28,7 +29,7 @@ def _any(mask: np.ndarray) -> bool:
 def _identity(beh: Behavior) -> tuple:
     """What a stateless behaviour's output depends on: its class, parameters and agents."""
     a = beh.agents
-    return (type(beh), a.start, a.stop, a.step, beh.params.model_dump_json())
+    return (type(beh), a.start, a.stop, a.step, repr(beh.params))
 
 
 class BehaviorFailure(RuntimeError):
@@ -149,6 +150,9 @@ class Runtime:
             team.world.n_agents, len(self.trials), self.neighbors, self.asynchronous, team.world
         )
         self._small = SmallTeam(self) if small and fits else None
+        #: Which path steps the run: "scalar" (one trial of a few robots on Python floats, through
+        #: the behaviours' kernels) or "numpy" (the batched reference path); the same numbers.
+        self.path = "numpy" if self._small is None else "scalar"
         self._tap: np.ndarray | None = None  # [B, N, K, 2] this step's terms, when recording
         self._fired: np.ndarray | None = None  # [B, N] this step's transitions, when recording
 
@@ -280,7 +284,7 @@ class Runtime:
             fired = self._fired
             if small is not None:  # one trial, running (everyone): the same steps on lists
                 moved_to = small.transitions(p, fired)
-                states = p._state if moved_to is None else moved_to
+                states = p.state if moved_to is None else moved_to
                 new_state = None if moved_to is None else np.array([moved_to], dtype=state.dtype)
             else:
                 if self.asynchronous:

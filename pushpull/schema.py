@@ -6,6 +6,7 @@ from typing import Any
 
 from pydantic import BaseModel
 
+from pushpull.parammodels import params_model
 from pushpull.registry import Registry, default_registry
 from pushpull.spec import AssemblageSpec, MissionSpec, ScenarioSpec
 from pushpull.triggers import COMBINATORS
@@ -20,7 +21,7 @@ def _inline(model: type[BaseModel], defs: dict[str, Any]) -> dict[str, Any]:
 def _trigger_schema(registry: Registry, defs: dict[str, Any]) -> dict[str, Any]:
     options: list[dict[str, Any]] = []
     for name, entry in sorted(registry.triggers.items()):
-        params = _inline(entry.obj.Params, defs)
+        params = _inline(params_model(entry.obj.Params), defs)
         if not params.get("properties"):
             options.append({"const": name})
         defs[f"trigger:{name}"] = params
@@ -50,7 +51,7 @@ def _trigger_schema(registry: Registry, defs: dict[str, Any]) -> dict[str, Any]:
 def _behavior_schema(registry: Registry, defs: dict[str, Any]) -> dict[str, Any]:
     options = []
     for name, entry in sorted(registry.behaviors.items()):
-        defs[f"behavior:{name}"] = _inline(entry.obj.Params, defs)
+        defs[f"behavior:{name}"] = _inline(params_model(entry.obj.Params), defs)
         options.append(
             {
                 "type": "object",

@@ -18,6 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from pushpull.errors import Problem, SpecError, did_you_mean
 from pushpull.fsa import Flat, flatten, mission_graph, reachable_states
+from pushpull.parammodels import from_model, params_model
 from pushpull.params import check_given, substitute
 from pushpull.reading import display_path, resolved
 from pushpull.registry import Registry, default_registry
@@ -446,8 +447,10 @@ def parse_trigger(data: Any, origin: Origin, registry: Registry, problems: list[
     except KeyError as exc:
         problems.append(origin.problem(str(exc.args[0]), (name,), key=True))
         return None
-    params = validate(entry.obj.Params, {} if value is None else value, sub, problems)
-    return None if params is None else TriggerNode(name, origin, params)
+    params = validate(params_model(entry.obj.Params), {} if value is None else value, sub, problems)
+    if params is None:
+        return None
+    return TriggerNode(name, origin, from_model(entry.obj.Params, params))
 
 
 def _bad_numbers(doc: Located, problems: list[Problem]) -> bool:
@@ -483,13 +486,13 @@ def load_assemblage(
             problems.append(at.problem(str(exc.args[0]), ("behavior",)))
             ok = False
             continue
-        params = validate(
-            entry.obj.Params, use.params, Origin(doc, ("behaviors", i, "params")), problems
-        )
+        declared = entry.obj.Params
+        at_params = Origin(doc, ("behaviors", i, "params"))
+        params = validate(params_model(declared), use.params, at_params, problems)
         if params is None:
             ok = False
             continue
-        terms.append(BehaviorTerm(use, params, at))
+        terms.append(BehaviorTerm(use, from_model(declared, params), at))
     return Assemblage(spec, terms, origin) if ok else None
 
 

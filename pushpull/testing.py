@@ -4,7 +4,7 @@
 `conformance_world`) and call it over a batch of trials and a few steps of percepts drawn from a
 fixed random stream. They check what the runtime relies on:
 
-- the class contract: a subclass of `Behavior` / `Trigger` with a `name`, a pydantic `Params`
+- the class contract: a subclass of `Behavior` / `Trigger` with a `name`, a `Params` declaration
   that forbids unknown fields and describes each field, and a `__call__`;
 - the parameters: each example validates (strictly, as mission files are read), an unknown
   field is rejected, and the JSON Schema can be generated;
@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ValidationError
+from pydantic import ValidationError
 
 from pushpull.behaviors import (
     AvoidObstacle,
@@ -41,7 +41,11 @@ from pushpull.behaviors import (
     SwirlObstacle,
     Wander,
 )
+from pushpull.behaviors.base import has_kernel
+from pushpull.errors import PushpullError
+from pushpull.parammodels import from_model, params_model
 from pushpull.registry import contract_problems
+from pushpull.scalarpercepts import ScalarPercepts, sight_of
 from pushpull.triggers import (
     After,
     AllInRegion,
@@ -101,8 +105,10 @@ CONFORMANCE_STATES: dict[str, list[str]] = {
 }
 
 
-class ConformanceError(AssertionError):
+class ConformanceError(PushpullError, AssertionError):
     """A behaviour or trigger class breaks the contract; `failures` lists every check that failed."""
+
+    exit_code = 1
 
     def __init__(self, what: str, failures: list[str]):
         self.failures = failures
@@ -238,14 +244,13 @@ def _examples(cls: type, params) -> list[dict[str, Any]]:
     return [dict(e) for e in BUILTIN_EXAMPLES.get(cls, [{}])]
 
 
-def _check_params(
-    cls: type, examples: list[dict], failures: list[str]
-) -> list[tuple[dict, BaseModel]]:
-    model = cls.Params
+def _check_params(cls: type, examples: list[dict], failures: list[str]) -> list[tuple[dict, Any]]:
+    declared = cls.Params
+    model = params_model(declared)
     for fname, info in model.model_fields.items():
         if not info.description:
             failures.append(
-                f"parameter '{fname}' has no description: write Field(..., description='...') "
+                f"parameter '{fname}' has no description: write param(..., description='...') "
                 "(shown by `pushpull behaviors show` and in the JSON Schema)"
             )
     try:
@@ -255,7 +260,7 @@ def _check_params(
     validated = []
     for ex in examples:
         try:
-            validated.append((ex, model.model_validate(ex, strict=True)))
+            validated.append((ex, from_model(declared, model.model_validate(ex, strict=True))))
         except ValidationError as exc:
             required = [n for n, f in model.model_fields.items() if f.is_required()]
             hint = ""
@@ -357,6 +362,11 @@ def _run_checks(
         failures.extend(found)
         if not found:
             checks.append(f"output and determinism {label}")
+        if not found and has_kernel(cls):
+            found = _check_kernel(kind, (make, make_crowd), label, (full, crowd[0]), world)
+            failures.extend(found)
+            if not found:
+                checks.append(f"kernel equal to __call__ byte for byte {label}")
     if failures:
         raise ConformanceError(what, failures)
     return CheckReport(cls.name, kind, examples, batch, steps, checks)
@@ -440,6 +450,94 @@ def _check_example(
     if ok and kind == "behavior" and not inst.contributes() and any(np.any(o != 0) for o in outs):
         out.append(f"{label}: contributes() is False but it returned non-zero vectors")
     return out
+
+
+def _one_trial(p: Percepts, t: int, world: World) -> tuple[Percepts, ScalarPercepts]:
+    """Trial `t` of batched percepts, as B = 1 percepts and as a kernel's scalar percepts."""
+    rows = slice(t, t + 1)
+    noise = p.noise[rows]
+    one = Percepts.sense(
+        p.pos[rows],
+        world,
+        state=p.state[rows],
+        urging=p.urging[rows],
+        time_in_state=p.time_in_state[rows],
+        noise=noise,
+        step=p.step,
+        method="dense",
+        uniform=None if p.uniform is None else p.uniform[rows],
+    )
+    scalar = ScalarPercepts(
+        p.pos[rows],
+        world,
+        p.state[rows],
+        p.urging[rows],
+        p.time_in_state[rows],
+        noise,
+        p.step,
+        None if p.uniform is None else p.uniform[rows],
+        sight_of(world),
+    )
+    return one, scalar
+
+
+def _check_kernel(
+    kind: str,
+    makers: tuple[Callable[[], Any], Callable[[], Any]],
+    label: str,
+    percepts: tuple[list[Percepts], list[Percepts]],
+    world: World,
+) -> list[str]:
+    """The failures of a class's scalar kernel against its __call__: for each trial of the
+    standard world and of the crowd, step after step (state kept as the runtime keeps it),
+    the same numbers byte for byte (signed zeros included) and the same booleans."""
+    out: list[str] = []
+    for make, steps in zip(makers, percepts, strict=True):
+        w = steps[0].world
+        for t in range(steps[0].pos.shape[0]):
+            ref, ok = _call(make, f"binding it {label}", out)
+            if ok:
+                fast, ok = _call(make, f"binding it {label}", out)
+            if not ok:
+                return out
+            ref.reset(1)
+            fast.reset(1)
+            for p in steps:
+                one, scalar = _one_trial(p, t, w)
+                want, ok = _call(lambda r=ref, q=one: r(q), f"calling it {label}", out)
+                if ok:
+                    got, ok = _call(
+                        lambda f=fast, q=scalar: f.kernel(q), f"its kernel {label}", out
+                    )
+                if not ok:
+                    return out
+                problem = _kernel_problem(kind, got, want[0])
+                if problem:
+                    return [f"{label}, trial {t}, step {p.step}: the kernel {problem}"]
+    return out
+
+
+def _kernel_problem(kind: str, got: Any, want: np.ndarray) -> str:
+    if not isinstance(got, list) or len(got) != len(want):
+        return f"returned {type(got).__name__} of {len(got) if hasattr(got, '__len__') else '?'}, expected a list of {len(want)}"
+    if kind == "trigger":
+        if [bool(v) for v in got] != want.tolist() or not all(isinstance(v, bool) for v in got):
+            return f"returned {got}, __call__ {want.tolist()}"
+        return ""
+    try:
+        arr = np.array(got, dtype=float).reshape(want.shape)
+    except (TypeError, ValueError):
+        return f"returned {got!r}, expected (x, y) pairs"
+    if arr.tobytes() != np.ascontiguousarray(want, dtype=float).tobytes():
+        bad = int(
+            np.flatnonzero(
+                (arr != want).any(axis=-1) | (np.signbit(arr) != np.signbit(want)).any(axis=-1)
+            )[0]
+        )
+        return (
+            f"differs at agent {bad}: {arr[bad].tolist()} against __call__'s {want[bad].tolist()}"
+        )
+    return ""
 
 
 def _same(a: list[np.ndarray], b: list[np.ndarray]) -> bool:

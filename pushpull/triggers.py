@@ -3,29 +3,31 @@
 from __future__ import annotations
 
 import copy
-from typing import TYPE_CHECKING, ClassVar
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from pushpull.behaviors.base import BindError, Bound, NoParams
+from pushpull.behaviors.base import BindError, Bound, NoParams, P, has_kernel
 from pushpull.errors import did_you_mean
+from pushpull.parameters import param
 
 if TYPE_CHECKING:  # annotations only: validation need not import the world
+    from pushpull.scalarpercepts import ScalarPercepts
     from pushpull.world import Percepts, World
 
 
-class Trigger(Bound):
+class Trigger(Bound[P]):
     """A condition on the percepts, evaluated for every agent of a role in every trial.
 
-    Set in every subclass: `name`, `Params` (pydantic, `extra="forbid"`), `__call__`, and
+    Set in every subclass: `name`, `Params` (a dataclass of `param` fields), `__call__`, and
     `describe` (the short text drawn on FSA diagrams; it must name every parameter that
     changes what the trigger means, from `self.params` alone). Optionally `formula`, `watches`,
     `stateful` with `reset`, and `draws`.
     """
 
     name: ClassVar[str]
-    Params: ClassVar[type[BaseModel]] = NoParams
+    Params: ClassVar[type[Any]] = NoParams
     formula: ClassVar[str] = ""
     #: True when the output depends on earlier calls (a history of positions): the runtime then
     #: calls the trigger every step, whether or not a robot is in its transition's source state.
@@ -35,7 +37,7 @@ class Trigger(Bound):
     #: `p.uniform[:, self.agents, self.first_draw : self.first_draw + self.draws]`.
     draws: ClassVar[int] = 0
 
-    def __init__(self, params: BaseModel, world: World, agents: slice, states: StateTable):
+    def __init__(self, params: P, world: World, agents: slice, states: StateTable):
         super().__init__(params, world, agents)
         self.states = states
         self.first_draw = 0  # set by the compiler when the team has several random triggers
@@ -60,6 +62,25 @@ class Trigger(Bound):
 
     def _broadcast(self, p: Percepts, value: np.ndarray) -> np.ndarray:
         return value[:, None].repeat(self.n, axis=1)
+
+    # Optional, the scalar kernel: `def kernel(self, s: ScalarPercepts) -> list[bool]`, the
+    # same values as __call__ for one trial, one per agent (see Behavior and docs/plugins.md).
+
+
+def holds(trig: Trigger, s: ScalarPercepts) -> list[bool]:
+    """`trig` for its agents in the one trial of `s`: its kernel where it has one, else
+    its __call__ on the batched percepts."""
+    if has_kernel(type(trig)):
+        return trig.kernel(s)  # type: ignore[attr-defined, no-any-return]
+    return trig(s.percepts)[0].tolist()  # type: ignore[no-any-return]
+
+
+def _inside_xy(s: ScalarPercepts, agents, region) -> list[bool]:
+    """`_inside` for the robots `agents` of one trial, in the same operations."""
+    c0, c1 = region.center.tolist()
+    r2 = region.radius**2
+    x, y = s.x, s.y
+    return [(x[i] - c0) * (x[i] - c0) + (y[i] - c1) * (y[i] - c1) <= r2 for i in agents]
 
 
 class StateTable:
@@ -95,28 +116,24 @@ def _inside(pos: np.ndarray, region) -> np.ndarray:
     return rel[..., 0] ** 2 + rel[..., 1] ** 2 <= region.radius**2
 
 
-class UrgedParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", defer_build=True)
-    threshold: int | None = Field(
-        default=None, ge=0, description="the same threshold for every agent"
+@dataclass(frozen=True, kw_only=True)
+class UrgedParams:
+    threshold: int | None = param(None, ge=0, description="the same threshold for every agent")
+    threshold_from: str | None = param(
+        None, description="the per-agent attribute holding each agent's threshold"
     )
-    threshold_from: str | None = Field(
-        default=None, description="the per-agent attribute holding each agent's threshold"
-    )
-    range: float | None = Field(
-        default=None,
+    range: float | None = param(
+        None,
         gt=0,
         description="only urging agents this close count (m); any distance when omitted",
     )
 
-    @model_validator(mode="after")
-    def _one_threshold(self):
+    def __post_init__(self) -> None:
         if (self.threshold is None) == (self.threshold_from is None):
             raise ValueError("give exactly one of 'threshold' and 'threshold_from'")
-        return self
 
 
-class Urged(Trigger):
+class Urged(Trigger[UrgedParams]):
     """Enough urging agents are in sight: the number of seen agents whose state urges >= threshold."""
 
     name = "urged"
@@ -143,6 +160,7 @@ class Urged(Trigger):
                 )
         # Only whether the count reaches the threshold matters: it is counted that far.
         self.cap = int(np.ceil(self.threshold.max(initial=0.0)))
+        self.threshold_list = self.threshold.tolist()
 
     def __call__(self, p: Percepts) -> np.ndarray:
         count = p.seen_count(
@@ -150,19 +168,32 @@ class Urged(Trigger):
         )
         return count >= self.threshold
 
+    def kernel(self, s: ScalarPercepts) -> list[bool]:
+        _, _, d, seen = s.geometry()
+        urging, reach = s.urging, self.params.range
+        out = []
+        for k, i in enumerate(range(self.agents.start, self.agents.stop)):
+            di, vi = d[i], seen[i]
+            count = 0
+            for j, u in enumerate(urging):
+                if u and vi[j] and (reach is None or di[j] <= reach):
+                    count += 1
+            out.append(count >= self.threshold_list[k])
+        return out
+
     def describe(self) -> str:
         thr = self.params.threshold_from or str(self.params.threshold)
         return f"urged >= {thr}{_within(self.params.range)}"
 
 
-class RoleStateParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", defer_build=True)
-    role: str = Field(description="the role watched")
-    states: list[str] = Field(min_length=1, description="the states that count")
-    count: int = Field(default=1, ge=1, description="how many agents of the role must be in them")
+@dataclass(frozen=True, kw_only=True)
+class RoleStateParams:
+    role: str = param(description="the role watched")
+    states: list[str] = param(min_length=1, description="the states that count")
+    count: int = param(1, ge=1, description="how many agents of the role must be in them")
 
 
-class RoleState(Trigger):
+class RoleState(Trigger[RoleStateParams]):
     """Another role is doing something: at least `count` of its agents are in one of `states`."""
 
     name = "role_state"
@@ -180,6 +211,7 @@ class RoleState(Trigger):
             ]
         )
         self.group = world.roles[params.role]
+        self.id_set = set(self.ids.tolist())
 
     def __call__(self, p: Percepts) -> np.ndarray:
         state = p.state[:, self.group]
@@ -189,6 +221,11 @@ class RoleState(Trigger):
         hit = np.add.reduce(among, axis=1) >= self.params.count
         return self._broadcast(p, hit)
 
+    def kernel(self, s: ScalarPercepts) -> list[bool]:
+        ids = self.id_set
+        count = sum(1 for st in s.state[self.group] if st in ids)
+        return [count >= self.params.count] * self.n
+
     def describe(self) -> str:
         many = f">= {self.params.count} " if self.params.count > 1 else ""
         return f"{many}{self.params.role}: {' | '.join(self.params.states)}"
@@ -197,12 +234,12 @@ class RoleState(Trigger):
         return [(self.params.role, s) for s in self.params.states]
 
 
-class RoleParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", defer_build=True)
-    role: str = Field(description="the role")
+@dataclass(frozen=True, kw_only=True)
+class RoleParams:
+    role: str = param(description="the role")
 
 
-class RoleAbsent(Trigger):
+class RoleAbsent(Trigger[RoleParams]):
     """The team has no agent of a role (for missions that must also work without, say, a pusher)."""
 
     name = "role_absent"
@@ -215,16 +252,20 @@ class RoleAbsent(Trigger):
         absent = group is None or group.stop == group.start
         return np.full((p.pos.shape[0], self.n), absent)
 
+    def kernel(self, s: ScalarPercepts) -> list[bool]:
+        group = self.world.roles.get(self.params.role)
+        return [group is None or group.stop == group.start] * self.n
+
     def describe(self) -> str:
         return f"no {self.params.role}"
 
 
-class AfterParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", defer_build=True)
-    steps: int = Field(ge=0, description="steps spent in the current state")
+@dataclass(frozen=True, kw_only=True)
+class AfterParams:
+    steps: int = param(ge=0, description="steps spent in the current state")
 
 
-class After(Trigger):
+class After(Trigger[AfterParams]):
     """The agent has spent `steps` steps in its current state."""
 
     name = "after"
@@ -235,16 +276,20 @@ class After(Trigger):
     def __call__(self, p: Percepts) -> np.ndarray:
         return p.time_in_state[:, self.agents] >= self.params.steps
 
+    def kernel(self, s: ScalarPercepts) -> list[bool]:
+        steps = self.params.steps
+        return [t >= steps for t in s.time_in_state[self.agents]]
+
     def describe(self) -> str:
         return f"after {self.params.steps} steps"
 
 
-class RegionParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", defer_build=True)
-    region: str = Field(description="the region")
+@dataclass(frozen=True, kw_only=True)
+class RegionParams:
+    region: str = param(description="the region")
 
 
-class InRegion(Trigger):
+class InRegion(Trigger[RegionParams]):
     """The agent is inside a region."""
 
     name = "in_region"
@@ -259,17 +304,20 @@ class InRegion(Trigger):
     def __call__(self, p: Percepts) -> np.ndarray:
         return _inside(p.pos[:, self.agents], self.area)
 
+    def kernel(self, s: ScalarPercepts) -> list[bool]:
+        return _inside_xy(s, range(self.agents.start, self.agents.stop), self.area)
+
     def describe(self) -> str:
         return f"in {self.params.region}"
 
 
-class AllInRegionParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", defer_build=True)
-    role: str = Field(description="the role whose agents must all be inside")
-    region: str = Field(description="the region")
+@dataclass(frozen=True, kw_only=True)
+class AllInRegionParams:
+    role: str = param(description="the role whose agents must all be inside")
+    region: str = param(description="the region")
 
 
-class AllInRegion(Trigger):
+class AllInRegion(Trigger[AllInRegionParams]):
     """Every agent of a role is inside a region (false when the role has no agents)."""
 
     name = "all_in_region"
@@ -281,11 +329,16 @@ class AllInRegion(Trigger):
         super().__init__(params, world, agents, states)
         self.group = self.columns([params.role], "role")
         self.area = self.region(params.region, "region")
+        self.group_list = np.arange(world.n_agents)[self.group].tolist()
 
     def __call__(self, p: Percepts) -> np.ndarray:
         inside = _inside(p.pos[:, self.group], self.area)
         hit = np.logical_and.reduce(inside, axis=1) & (inside.shape[1] > 0)
         return self._broadcast(p, hit)
+
+    def kernel(self, s: ScalarPercepts) -> list[bool]:
+        inside = _inside_xy(s, self.group_list, self.area)
+        return [all(inside) and len(inside) > 0] * self.n
 
     def describe(self) -> str:
         return f"every {self.params.role} in {self.params.region}"
@@ -295,11 +348,11 @@ def _within(reach: float | None) -> str:
     return "" if reach is None else f" within {reach:g} m"
 
 
-class NearParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", defer_build=True)
-    role: str = Field(description="the role of the robots that count")
-    range: float = Field(gt=0, allow_inf_nan=False, description="how close they must be (m)")
-    count: int = Field(default=1, ge=1, description="how many of them must be seen that close")
+@dataclass(frozen=True, kw_only=True)
+class NearParams:
+    role: str = param(description="the role of the robots that count")
+    range: float = param(gt=0, allow_inf_nan=False, description="how close they must be (m)")
+    count: int = param(1, ge=1, description="how many of them must be seen that close")
 
 
 def _seen_within(trig: Trigger, p: Percepts, cols, reach: float) -> np.ndarray:
@@ -308,7 +361,7 @@ def _seen_within(trig: Trigger, p: Percepts, cols, reach: float) -> np.ndarray:
     return near.count(near.visible & (near.dist <= reach))
 
 
-class Near(Trigger):
+class Near(Trigger[NearParams]):
     """At least `count` robots of `role` are in sight within `range` (the robot itself never counts)."""
 
     name = "near"
@@ -327,13 +380,13 @@ class Near(Trigger):
         return f">= {self.params.count} {self.params.role}{_within(self.params.range)}"
 
 
-class FarParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", defer_build=True)
-    role: str = Field(description="the role of the robots that must be absent")
-    range: float = Field(gt=0, allow_inf_nan=False, description="the radius kept clear (m)")
+@dataclass(frozen=True, kw_only=True)
+class FarParams:
+    role: str = param(description="the role of the robots that must be absent")
+    range: float = param(gt=0, allow_inf_nan=False, description="the radius kept clear (m)")
 
 
-class Far(Trigger):
+class Far(Trigger[FarParams]):
     """No robot of `role` is in sight within `range` (the negation of `near` with count 1)."""
 
     name = "far"
@@ -352,25 +405,23 @@ class Far(Trigger):
         return f"no {self.params.role}{_within(self.params.range)}"
 
 
-class CountInRegionParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", defer_build=True)
-    role: str = Field(description="the role whose robots are counted")
-    region: str = Field(description="the region they are counted in")
-    at_least: int | None = Field(default=None, ge=0, description="holds when the count is >= this")
-    at_most: int | None = Field(default=None, ge=0, description="holds when the count is <= this")
-    seen: bool = Field(
-        default=False,
+@dataclass(frozen=True, kw_only=True)
+class CountInRegionParams:
+    role: str = param(description="the role whose robots are counted")
+    region: str = param(description="the region they are counted in")
+    at_least: int | None = param(None, ge=0, description="holds when the count is >= this")
+    at_most: int | None = param(None, ge=0, description="holds when the count is <= this")
+    seen: bool = param(
+        False,
         description="count only the robots this robot sees (line of sight); all of them when false",
     )
 
-    @model_validator(mode="after")
-    def _one_bound(self):
+    def __post_init__(self) -> None:
         if (self.at_least is None) == (self.at_most is None):
             raise ValueError("give exactly one of 'at_least' and 'at_most'")
-        return self
 
 
-class CountInRegion(Trigger):
+class CountInRegion(Trigger[CountInRegionParams]):
     """The number of robots of `role` inside `region` is at least `at_least` (or at most `at_most`).
 
     Like `all_in_region`, it counts every robot of the role (a fact about the team, the same for
@@ -405,14 +456,14 @@ class CountInRegion(Trigger):
         return f"{bound}{seen} {prm.role} in {prm.region}"
 
 
-class NearObstacleParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", defer_build=True)
-    range: float = Field(
+@dataclass(frozen=True, kw_only=True)
+class NearObstacleParams:
+    range: float = param(
         ge=0, allow_inf_nan=False, description="distance from the obstacle's surface (m)"
     )
 
 
-class NearObstacle(Trigger):
+class NearObstacle(Trigger[NearObstacleParams]):
     """The robot's centre is within `range` of an obstacle's surface."""
 
     name = "near_obstacle"
@@ -432,13 +483,13 @@ class NearObstacle(Trigger):
         return f"obstacle{_within(self.params.range)}"
 
 
-class MovedLessParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", defer_build=True)
-    distance: float = Field(gt=0, allow_inf_nan=False, description="the least displacement (m)")
-    steps: int = Field(ge=1, description="over this many steps")
+@dataclass(frozen=True, kw_only=True)
+class MovedLessParams:
+    distance: float = param(gt=0, allow_inf_nan=False, description="the least displacement (m)")
+    steps: int = param(ge=1, description="over this many steps")
 
 
-class MovedLess(Trigger):
+class MovedLess(Trigger[MovedLessParams]):
     """Stuck: the robot moved less than `distance` over its last `steps` steps in this state.
 
     It holds only once the robot has spent `steps` steps in its current state, so entering a
@@ -484,12 +535,12 @@ class MovedLess(Trigger):
         return f"moved < {self.params.distance:g} m in {self.params.steps} steps"
 
 
-class ChanceParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", defer_build=True)
-    p: float = Field(ge=0, le=1, allow_inf_nan=False, description="probability per step")
+@dataclass(frozen=True, kw_only=True)
+class ChanceParams:
+    p: float = param(ge=0, le=1, allow_inf_nan=False, description="probability per step")
 
 
-class Chance(Trigger):
+class Chance(Trigger[ChanceParams]):
     """Holds with probability `p` at each step, for each robot on its own.
 
     The numbers come from each trial's own random stream for triggers (not the wander noise),
@@ -536,6 +587,18 @@ class Combined(Trigger):
         out = values[0]
         for v in values[1:]:
             out = (out | v) if self.op == "any_of" else (out & v)
+        return out
+
+    def kernel(self, s: ScalarPercepts) -> list[bool]:
+        values = [holds(c, s) for c in self.children]
+        if self.op == "not":
+            return [not v for v in values[0]]
+        out = values[0]
+        for v in values[1:]:
+            if self.op == "any_of":
+                out = [a or b for a, b in zip(out, v, strict=True)]
+            else:
+                out = [a and b for a, b in zip(out, v, strict=True)]
         return out
 
     def describe(self) -> str:

@@ -16,6 +16,7 @@ from pushpull.behaviors import (
     StayNear,
     Wander,
 )
+from pushpull.parammodels import validate_params
 
 
 def vec(cls, world, points, agents, **params):
@@ -205,8 +206,8 @@ def test_params_forbid_unknown_fields_and_bad_ranges():
     from pydantic import ValidationError
 
     with pytest.raises(ValidationError):
-        Repel.Params(sphere=2.0, shpere=3.0)
+        validate_params(Repel.Params, dict(sphere=2.0, shpere=3.0))
     with pytest.raises(ValidationError):
-        Repel.Params(sphere=-1.0)
+        validate_params(Repel.Params, dict(sphere=-1.0))
     with pytest.raises(ValidationError):
-        Wander.Params(persistence=0.5)
+        validate_params(Wander.Params, dict(persistence=0.5))

@@ -7,6 +7,7 @@ import re
 import pytest
 
 from pushpull.behaviors import BUILTIN_BEHAVIORS
+from pushpull.parammodels import params_model
 from pushpull.triggers import BUILTIN_TRIGGERS
 
 
@@ -15,7 +16,7 @@ def test_every_behaviour_and_parameter_is_documented(root, cls):
     text = (root / "docs/behaviors.md").read_text()
     section = re.search(rf"^## {cls.name}\b(.*?)(?=^## |\Z)", text, flags=re.S | re.M)
     assert section, f"docs/behaviors.md has no section for {cls.name}"
-    for field in cls.Params.model_fields:
+    for field in params_model(cls.Params).model_fields:
         assert f"`{field}`" in section.group(1), f"{cls.name}.{field} is not documented"
 
 
@@ -24,7 +25,7 @@ def test_every_trigger_and_parameter_is_documented(root, cls):
     text = (root / "docs/missions.md").read_text()
     row = next((line for line in text.splitlines() if line.startswith(f"| `{cls.name}` |")), None)
     assert row, f"docs/missions.md has no row for trigger {cls.name}"
-    for field in cls.Params.model_fields:
+    for field in params_model(cls.Params).model_fields:
         assert f"`{field}`" in row, f"trigger {cls.name}.{field} is not documented"
 
 

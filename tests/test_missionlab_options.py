@@ -9,6 +9,7 @@ from helpers import make_world, percepts
 from pydantic import ValidationError
 
 from pushpull.behaviors import SwirlObstacle, Wander
+from pushpull.parammodels import validate_params
 from pushpull.run import scenario_with_mission, simulate
 
 
@@ -51,11 +52,11 @@ def test_fixed_hold_asked_twice_in_a_step_gives_the_same_direction():
 
 def test_hold_and_persistence_must_fit():
     with pytest.raises(ValidationError, match="at least 1"):
-        Wander.Params(persistence=0.5)
+        validate_params(Wander.Params, dict(persistence=0.5))
     with pytest.raises(ValidationError, match="whole number"):
-        Wander.Params(persistence=2.5, hold="fixed")
+        validate_params(Wander.Params, dict(persistence=2.5, hold="fixed"))
     with pytest.raises(ValidationError):
-        Wander.Params(hold="sometimes")
+        validate_params(Wander.Params, dict(hold="sometimes"))
 
 
 # --- SwirlObstacle (MissionLab's SWIRL_STATIC_OBSTACLES) ------------------------------------

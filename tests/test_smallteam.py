@@ -11,13 +11,17 @@ import numpy as np
 import pytest
 
 from pushpull import smallteam
-from pushpull.behaviors import Repel
+from pushpull.behaviors import BUILTIN_BEHAVIORS, Repel
+from pushpull.behaviors.base import has_kernel
 from pushpull.cli import main
 from pushpull.compile import compile_team
 from pushpull.experiment.spec import load_experiment
+from pushpull.reference import REFERENCE_ENV
 from pushpull.runtime import Runtime
 from pushpull.sim import Simulator
 from pushpull.spec import load_scenario
+from pushpull.testing import check_behavior, check_trigger
+from pushpull.triggers import BUILTIN_TRIGGERS
 
 FIELDS = (
     "trace_pos",
@@ -77,7 +81,7 @@ def _run(scenario, small: bool, steps: int = 260, trials=(0,), record=True):
 def _same(scenario, steps: int = 260, expect_small: bool | None = None) -> None:
     rt, fast = _run(scenario, True, steps)
     if expect_small is not None:
-        assert (rt._small is not None) == expect_small
+        assert (rt.path == "scalar") == expect_small
     _, ref = _run(scenario, False, steps)
     for f in FIELDS:
         a, b = getattr(ref, f), getattr(fast, f)
@@ -142,40 +146,39 @@ def test_the_numpy_path_runs_where_the_small_one_does_not_apply(root, monkeypatc
     elif why == "too many":
         scenario.spec.team["mark"].count = smallteam.MAX_AGENTS
     elif why == "environment":
-        monkeypatch.setenv(smallteam.REFERENCE_ENV, "1")
+        monkeypatch.setenv(REFERENCE_ENV, "1")
     else:
         kw["small"] = False
     team = compile_team(scenario)
     sim = Simulator(scenario.spec, team.world, 1, trials)
-    assert Runtime(team, sim, 1, trials, **kw)._small is None
-    monkeypatch.delenv(smallteam.REFERENCE_ENV, raising=False)
+    assert Runtime(team, sim, 1, trials, **kw).path == "numpy"
+    monkeypatch.delenv(REFERENCE_ENV, raising=False)
     if why in ("environment", "asked"):  # ... and runs otherwise
-        assert Runtime(team, sim, 1, trials)._small is not None
+        assert Runtime(team, sim, 1, trials).path == "scalar"
 
 
-def test_kernels_match_their_behaviours():
-    """A kernel repeats its class's code; when that code changes the kernel is switched off
-    (the numbers stay right, through the numpy code) until it is checked again."""
-    stale = [
-        cls.__name__
-        for cls, want in smallteam.FINGERPRINTS.items()
-        if smallteam.fingerprint(cls) != want
-    ]
-    assert not stale, (
-        f"the code of {', '.join(stale)} changed: check that its kernel in "
-        "pushpull/smallteam.py still repeats it, then set its FINGERPRINTS entry to "
-        "smallteam.fingerprint(cls)"
-    )
-    assert set(smallteam.FINGERPRINTS) == {*smallteam.BEHAVIORS, *smallteam.TRIGGERS}
-
-
-def test_a_changed_behaviour_is_computed_by_its_own_code(root, monkeypatch):
-    monkeypatch.setitem(smallteam.FINGERPRINTS, Repel, "changed")
-    scenario = load_scenario(root / "scenarios" / "default.yaml")
-    rt, fast = _run(scenario, True)
-    assert smallteam._repel not in rt._small._behavior.values()
-    _, ref = _run(scenario, False)
-    assert fast.trace_pos.tobytes() == ref.trace_pos.tobytes()
+def test_every_builtin_with_a_kernel_passes_the_conformance_check():
+    """The kernels are proven equal to their classes' __call__ by the conformance checker
+    (byte for byte over random scenes), not by anything that reads source text."""
+    kernels = [c for c in (*BUILTIN_BEHAVIORS, *BUILTIN_TRIGGERS) if has_kernel(c)]
+    assert {c.__name__ for c in kernels} >= {
+        "Repel",
+        "FollowShill",
+        "Pursue",
+        "StayNear",
+        "GoToGoal",
+        "AvoidObstacle",
+        "Wander",
+        "Urged",
+        "RoleState",
+        "RoleAbsent",
+        "After",
+        "InRegion",
+        "AllInRegion",
+    }
+    for cls in kernels:
+        report = (check_behavior if cls in BUILTIN_BEHAVIORS else check_trigger)(cls)
+        assert any(c.startswith("kernel equal") for c in report.checks), cls.__name__
 
 
 class _Stronger(Repel):
@@ -206,22 +209,19 @@ def test_a_subclass_is_computed_by_its_own_code(root):
         team = _team_with(scenario, stronger)
         rt = Runtime(team, Simulator(scenario.spec, team.world, 5, [0]), 5, [0], small=small)
         results.append(rt.run(200, record=True))
-        if small:
-            mine = [b for b in _behaviors(rt) if type(b) is _Stronger]
-            assert mine and not any(id(b) in rt._small._behavior for b in mine)
+        assert rt.path == ("scalar" if small else "numpy")
+    # The inherited kernel would give Repel's numbers, not twice them.
+    assert not has_kernel(_Stronger)
     assert results[0].trace_pos.tobytes() == results[1].trace_pos.tobytes()
 
 
-def _behaviors(rt):
-    return [b for terms in rt._terms for active, _ in terms for _, b in active]
+def test_a_plugin_behaviour_with_a_kernel_takes_it_with_the_same_numbers(root):
+    from pushpull_herding import Cohesion
 
-
-def test_plugin_behaviours_go_through_their_own_code(root):
+    assert has_kernel(Cohesion)
     scenario = load_scenario(root / "behaviors/pushpull-herding/scenarios/herding.yaml")
     scenario.spec.team["mark"].count = 4
-    rt, _ = _run(scenario, True, steps=5)
-    plugins = [b for b in _behaviors(rt) if not type(b).__module__.startswith("pushpull.")]
-    assert plugins and not any(id(b) in rt._small._behavior for b in plugins)
+    _same(scenario, steps=150, expect_small=True)
 
 
 def _digest(folder) -> dict:
@@ -237,7 +237,7 @@ def test_mission_run_files_are_the_same_on_both_paths(root, tmp_path, monkeypatc
     mark = str(root / "missions" / "mark.yaml")
     digests, summaries = [], []
     for env in ("1", "0"):
-        monkeypatch.setenv(smallteam.REFERENCE_ENV, env)
+        monkeypatch.setenv(REFERENCE_ENV, env)
         out = tmp_path / f"run{env}"
         args = ["mission", "run", mark, "--steps", "200", "--out", str(out)]
         assert main([*args, "--record", str(tmp_path / f"run{env}.mcap"), "--json"]) == 0
@@ -263,22 +263,6 @@ def test_a_non_finite_behaviour_is_named(root, monkeypatch):
 
     team = _team_with(scenario, broken)
     rt = Runtime(team, Simulator(scenario.spec, team.world, 5, [0]), 5, [0])
-    assert rt._small is not None
+    assert rt.path == "scalar"
     with pytest.raises(BehaviorFailure, match="behaviour Repel"):
         rt.run(3)
-
-
-def test_a_kernel_whose_code_cannot_be_read_is_off(root, monkeypatch):
-    """Without the source files (a frozen install) nothing can be checked: every behaviour is
-    computed by its own code, with the same numbers."""
-    smallteam.fingerprint.cache_clear()
-    monkeypatch.setattr(smallteam.linecache, "getlines", lambda *a, **k: [])
-    try:
-        assert all(smallteam.fingerprint(c) != w for c, w in smallteam.FINGERPRINTS.items())
-        scenario = load_scenario(root / "scenarios" / "default.yaml")
-        rt, fast = _run(scenario, True, steps=120)
-        assert rt._small._behavior == {}
-    finally:
-        smallteam.fingerprint.cache_clear()
-    _, ref = _run(scenario, False, steps=120)
-    assert fast.trace_pos.tobytes() == ref.trace_pos.tobytes()

@@ -7,6 +7,7 @@ import pytest
 from helpers import make_world, percepts
 
 from pushpull.behaviors import BindError
+from pushpull.parammodels import validate_params
 from pushpull.triggers import (
     After,
     AllInRegion,
@@ -71,9 +72,9 @@ def test_urged_params_need_exactly_one_threshold():
     from pydantic import ValidationError
 
     with pytest.raises(ValidationError, match="exactly one"):
-        Urged.Params(threshold=1, threshold_from="threshold")
+        validate_params(Urged.Params, dict(threshold=1, threshold_from="threshold"))
     with pytest.raises(ValidationError, match="exactly one"):
-        Urged.Params()
+        validate_params(Urged.Params, dict())
 
 
 def test_role_state_watches_another_roles_state():
@@ -249,7 +250,7 @@ def test_count_in_region_needs_one_bound_and_a_known_region():
     from pydantic import ValidationError
 
     with pytest.raises(ValidationError, match="exactly one"):
-        CountInRegion.Params(role="mark", region="goal")
+        validate_params(CountInRegion.Params, dict(role="mark", region="goal"))
     with pytest.raises(BindError, match="no region 'gaol'"):
         make(
             CountInRegion,

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, ClassVar
+import math
+from typing import TYPE_CHECKING, Any, ClassVar, Generic, TypeVar
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict
 
 from pushpull.errors import did_you_mean
+from pushpull.parameters import NoParams
 
 if TYPE_CHECKING:  # annotations only: validation need not import the world
     from pushpull.world import Percepts, Region, World
@@ -23,13 +24,11 @@ class BindError(Exception):
         super().__init__(message)
 
 
-class NoParams(BaseModel):
-    """For behaviours and triggers that take no parameters."""
-
-    model_config = ConfigDict(extra="forbid", defer_build=True)
+#: A class's parameters: an instance of its `Params` declaration (pushpull.parameters).
+P = TypeVar("P")
 
 
-class Bound:
+class Bound(Generic[P]):
     """What behaviours and triggers share: their parameters, the world, their robots' slice,
     and the helpers that bind names the parameters give to the scenario's roles and regions.
 
@@ -43,7 +42,7 @@ class Bound:
     #: the class runs each condition's trials in batches of their own.
     per_trial_obstacles: ClassVar[bool] = False
 
-    def __init__(self, params: BaseModel, world: World, agents: slice):
+    def __init__(self, params: P, world: World, agents: slice):
         self.params = params
         self.world = world
         self.agents = agents
@@ -79,17 +78,17 @@ class Bound:
         return self.world.regions[name]
 
 
-class Behavior(Bound):
+class Behavior(Bound[P]):
     """A motor schema: maps percepts to one motion vector per agent.
 
-    Set in every subclass: `name` (how missions refer to it), `Params` (a pydantic model with
-    `extra="forbid"`) and `__call__`. Optionally `formula` (shown in the docs and CLI) and
+    Set in every subclass: `name` (how missions refer to it), `Params` (a frozen dataclass of
+    `pushpull.parameters.param` fields) and `__call__`. Optionally `formula` (shown in the docs and CLI) and
     `reset` (for behaviours that keep state across steps, such as a persistent wander).
     The assemblage applies the gain, sums and clips; a behaviour only returns its vectors.
     """
 
     name: ClassVar[str]
-    Params: ClassVar[type[BaseModel]] = NoParams
+    Params: ClassVar[type[Any]] = NoParams
     formula: ClassVar[str] = ""
     #: True for behaviours that keep state between steps; the runtime then calls them every
     #: step, even when no agent runs their assemblage, so that their state stays current.
@@ -106,9 +105,39 @@ class Behavior(Bound):
         """[B, n, 2] float motion vectors for this behaviour's agents."""
         raise NotImplementedError
 
+    # Optional, the scalar kernel: `def kernel(self, s: ScalarPercepts) -> list[Vec]`, the
+    # same numbers as __call__ for one trial, one (x, y) per agent, on Python floats (see
+    # pushpull.scalarpercepts and docs/plugins.md). It serves only where the class that
+    # defines __call__ defines it too (`has_kernel`), and check_behavior proves it equal.
+
+
+def has_kernel(cls: type) -> bool:
+    """Whether `cls` has a scalar kernel for its own `__call__` (a subclass that overrides
+    `__call__` and not `kernel` has none: the inherited one computes something else)."""
+    for klass in cls.__mro__:
+        if "__call__" in klass.__dict__:
+            return "kernel" in klass.__dict__
+    return False
+
 
 def unit(vec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Unit vectors along the last axis (zero where the vector is ~0) and the norms."""
     norm = np.sqrt(vec[..., 0] ** 2 + vec[..., 1] ** 2)
     inv = np.divide(1.0, norm, out=np.zeros(norm.shape), where=norm > EPS)
     return vec * inv[..., None], norm
+
+
+def unit_xy(vx: float, vy: float) -> tuple[float, float, float]:
+    """`unit` for one vector, in the same operations: its unit vector (zero when ~0), its norm."""
+    norm = math.sqrt(vx * vx + vy * vy)
+    inv = 1.0 / norm if norm > EPS else 0.0
+    return vx * inv, vy * inv, norm
+
+
+def noise_directions(noise: np.ndarray) -> np.ndarray:
+    """Unit vectors (cos 2 pi u0, sin 2 pi u0) of noise [..., 2] (as Wander draws them)."""
+    angle = 2.0 * np.pi * noise[..., 0]
+    fresh = np.empty(noise.shape)
+    np.cos(angle, out=fresh[..., 0])
+    np.sin(angle, out=fresh[..., 1])
+    return fresh

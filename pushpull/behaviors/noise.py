@@ -2,34 +2,35 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from pushpull.behaviors.base import Behavior
+from pushpull.behaviors.base import Behavior, noise_directions
+from pushpull.parameters import param
 
 if TYPE_CHECKING:  # annotations only: validation need not import the world
+    from pushpull.scalarpercepts import ScalarPercepts, Vec
     from pushpull.world import Percepts
 
 
-class WanderParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", defer_build=True)
-    persistence: float = Field(
-        default=1.0,
+@dataclass(frozen=True, kw_only=True)
+class WanderParams:
+    persistence: float = param(
+        1.0,
         ge=0.0,
         description="geometric: mean number of steps a direction is held (1: a new one every "
         "step); fixed: MissionLab's persistence, a direction held for persistence + 1 steps",
     )
-    hold: Literal["geometric", "fixed"] = Field(
-        default="geometric",
+    hold: Literal["geometric", "fixed"] = param(
+        "geometric",
         description="geometric: each step a new direction with probability 1 / persistence; "
         "fixed: MissionLab's NOISE, a new direction at the first step and every persistence + 1 "
         "steps after",
     )
 
-    @model_validator(mode="after")
-    def _persistence_fits_hold(self) -> WanderParams:
+    def __post_init__(self) -> None:
         if self.hold == "geometric" and self.persistence < 1.0:
             raise ValueError(
                 f"persistence {self.persistence:g} is a mean hold under hold: geometric, so it "
@@ -40,10 +41,9 @@ class WanderParams(BaseModel):
                 f"persistence {self.persistence:g} counts steps under hold: fixed: give a whole "
                 "number (0: a new direction every step)"
             )
-        return self
 
 
-class Wander(Behavior):
+class Wander(Behavior[WanderParams]):
     """A unit vector in a random direction, held for some steps.
 
     `hold: geometric`: each step an agent keeps its direction with probability
@@ -72,6 +72,7 @@ class Wander(Behavior):
 
     def reset(self, batch: int) -> None:
         self.direction = None
+        self.held: list[Vec] | None = None  # the kernel's directions
 
     def __call__(self, p: Percepts) -> np.ndarray:
         u = p.noise[:, self.agents]
@@ -80,13 +81,26 @@ class Wander(Behavior):
         held = self.params.hold == "fixed" and self.direction is not None
         if held and p.step % (int(self.params.persistence) + 1):
             return self.direction
-        angle = 2.0 * np.pi * u[..., 0]
-        fresh = np.empty(u.shape)
-        np.cos(angle, out=fresh[..., 0])
-        np.sin(angle, out=fresh[..., 1])
+        fresh = noise_directions(u)
         if self.direction is None or self.every_step or self.params.hold == "fixed":
             self.direction = fresh
         else:
             redraw = u[..., 1] < 1.0 / self.params.persistence
             self.direction = np.where(redraw[..., None], fresh, self.direction)
         return self.direction
+
+    def kernel(self, s: ScalarPercepts) -> list[Vec]:
+        prm = self.params
+        lo, hi = self.agents.start, self.agents.stop
+        held = self.held
+        if prm.hold == "fixed" and held is not None and s.step % (int(prm.persistence) + 1):
+            return held
+        fresh = s.directions[lo:hi]
+        if held is None or self.every_step or prm.hold == "fixed":
+            new = fresh
+        else:
+            cut = 1.0 / prm.persistence
+            noise = s.noise[lo:hi]
+            new = [f if u[1] < cut else o for f, u, o in zip(fresh, noise, held, strict=True)]
+        self.held = new
+        return new

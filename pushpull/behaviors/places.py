@@ -2,26 +2,27 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
 
-from pushpull.behaviors.base import EPS, Behavior, unit
+from pushpull.behaviors.base import EPS, Behavior, unit, unit_xy
+from pushpull.parameters import param
 
 if TYPE_CHECKING:  # annotations only: validation need not import the world
+    from pushpull.scalarpercepts import ScalarPercepts, Vec
     from pushpull.world import Percepts
 
 
-class StayNearParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", defer_build=True)
-    anchors: list[str] = Field(
-        default_factory=lambda: ["start", "goal"], min_length=1, description="regions to stay near"
-    )
-    radius: float = Field(gt=0, description="R_R: radius within which an anchor attracts (m)")
+@dataclass(frozen=True, kw_only=True)
+class StayNearParams:
+    anchors: list[str] = param(["start", "goal"], min_length=1, description="regions to stay near")
+    radius: float = param(gt=0, description="R_R: radius within which an anchor attracts (m)")
 
 
-class StayNear(Behavior):
+class StayNear(Behavior[StayNearParams]):
     """Drift back toward a start/goal point while within its radius (anchored wandering)."""
 
     name = "StayNear"
@@ -43,13 +44,28 @@ class StayNear(Behavior):
             out += direction * np.where(d <= r, d / r, 0.0)[..., None]
         return out
 
+    def kernel(self, s: ScalarPercepts) -> list[Vec]:
+        r = self.params.radius
+        centers = self.centers.tolist()
+        out: list[Vec] = []
+        for i in range(self.agents.start, self.agents.stop):
+            xi, yi = s.x[i], s.y[i]
+            sx = sy = 0.0
+            for c0, c1 in centers:
+                ux, uy, dist = unit_xy(c0 - xi, c1 - yi)
+                m = dist / r if dist <= r else 0.0
+                sx += ux * m
+                sy += uy * m
+            out.append((sx, sy))
+        return out
 
-class GoToGoalParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", defer_build=True)
-    goal: str = Field(default="goal", description="the region to head for")
+
+@dataclass(frozen=True, kw_only=True)
+class GoToGoalParams:
+    goal: str = param("goal", description="the region to head for")
 
 
-class GoToGoal(Behavior):
+class GoToGoal(Behavior[GoToGoalParams]):
     """Head straight for the centre of a region."""
 
     name = "GoToGoal"
@@ -64,21 +80,27 @@ class GoToGoal(Behavior):
     def __call__(self, p: Percepts) -> np.ndarray:
         return unit(self.center - p.pos[:, self.agents])[0]
 
+    def kernel(self, s: ScalarPercepts) -> list[Vec]:
+        c0, c1 = self.center.tolist()
+        out: list[Vec] = []
+        for i in range(self.agents.start, self.agents.stop):
+            ux, uy, _ = unit_xy(c0 - s.x[i], c1 - s.y[i])
+            out.append((ux, uy))
+        return out
 
-class AvoidObstacleParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", defer_build=True)
-    sphere: float = Field(gt=0, description="max: radius of the obstacle detection sphere (m)")
-    margin: float = Field(default=0.0, ge=0, description="safety margin added to the radius (m)")
-    measured_from: Literal["surface", "center"] = Field(
-        default="surface",
+
+@dataclass(frozen=True, kw_only=True)
+class AvoidObstacleParams:
+    sphere: float = param(gt=0, description="max: radius of the obstacle detection sphere (m)")
+    margin: float = param(0.0, ge=0, description="safety margin added to the radius (m)")
+    measured_from: Literal["surface", "center"] = param(
+        "surface",
         description="whether the sphere reaches past the obstacle's surface or its centre",
     )
-    inside: float = Field(
-        default=1e6, gt=0, description="magnitude standing in for 'infinite' within r"
-    )
+    inside: float = param(1e6, gt=0, description="magnitude standing in for 'infinite' within r")
 
 
-class AvoidObstacle(Behavior):
+class AvoidObstacle(Behavior[AvoidObstacleParams]):
     """Move away from obstacles within the detection sphere; the vectors of all are summed."""
 
     name = "AvoidObstacle"
@@ -108,6 +130,40 @@ class AvoidObstacle(Behavior):
             out += direction * mag[..., None]
         return out
 
+    @cached_property
+    def _slots(self) -> list[tuple]:
+        """Each obstacle's centre, r, top and top - r (None when top <= r), as __call__
+        derives them, for the kernel (one trial's obstacles do not change)."""
+        prm = self.params
+        obstacles = self.world.obstacles(1)
+        slots = []
+        for k in range(len(obstacles)):
+            cx, cy, radius, _ = obstacles.slot(k)
+            r = radius + prm.margin
+            top = r + prm.sphere if prm.measured_from == "surface" else prm.sphere
+            slots.append((cx, cy, r, top, top - r if top > r else None))
+        return slots
+
+    def kernel(self, s: ScalarPercepts) -> list[Vec]:
+        prm = self.params
+        slots = self._slots
+        out: list[Vec] = []
+        for i in range(self.agents.start, self.agents.stop):
+            xi, yi = s.x[i], s.y[i]
+            sx = sy = 0.0
+            for cx, cy, r, top, span in slots:
+                ux, uy, dist = unit_xy(xi - cx, yi - cy)
+                if dist <= r:
+                    mag = prm.inside
+                elif dist <= top:
+                    mag = (top - dist) / span if span is not None else 0.0
+                else:
+                    mag = 0.0
+                sx += ux * mag
+                sy += uy * mag
+            out.append((sx, sy))
+        return out
+
 
 def _magnitude(d: np.ndarray, r, top, inside: float) -> np.ndarray:
     """MissionLab's obstacle magnitude: `inside` within r, 1 to 0 from r to top, then 0 (r and
@@ -116,16 +172,14 @@ def _magnitude(d: np.ndarray, r, top, inside: float) -> np.ndarray:
     return np.where(d <= r, inside, np.where(d <= top, ramp, 0.0))
 
 
-class SwirlObstacleParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", defer_build=True)
-    sphere: float = Field(gt=0, description="the zone beyond radius + margin where it acts (m)")
-    margin: float = Field(default=0.0, ge=0, description="safety margin added to the radius (m)")
-    inside: float = Field(
-        default=1e6, gt=0, description="magnitude standing in for 'infinite' within r"
-    )
+@dataclass(frozen=True, kw_only=True)
+class SwirlObstacleParams:
+    sphere: float = param(gt=0, description="the zone beyond radius + margin where it acts (m)")
+    margin: float = param(0.0, ge=0, description="safety margin added to the radius (m)")
+    inside: float = param(1e6, gt=0, description="magnitude standing in for 'infinite' within r")
 
 
-class SwirlObstacle(Behavior):
+class SwirlObstacle(Behavior[SwirlObstacleParams]):
     """MissionLab's SWIRL_STATIC_OBSTACLES: around obstacles rather than away from them.
 
     The magnitude is AvoidObstacle's (measured from the surface). Within r the vector points

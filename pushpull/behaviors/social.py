@@ -2,26 +2,29 @@
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
 
-from pushpull.behaviors.base import EPS, Behavior, unit
+from pushpull.behaviors.base import EPS, Behavior, unit, unit_xy
+from pushpull.parameters import param
 
 if TYPE_CHECKING:  # annotations only: validation need not import the world
+    from pushpull.scalarpercepts import ScalarPercepts, Vec
     from pushpull.world import Percepts
 
 
-class RepelParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", defer_build=True)
-    sphere: float = Field(gt=0, description="R: radius of the repulsion sphere (m)")
-    roles: list[str] | None = Field(
-        default=None, description="roles of the robots that repel (all robots when omitted)"
+@dataclass(frozen=True, kw_only=True)
+class RepelParams:
+    sphere: float = param(gt=0, description="R: radius of the repulsion sphere (m)")
+    roles: list[str] | None = param(
+        None, description="roles of the robots that repel (all robots when omitted)"
     )
 
 
-class Repel(Behavior):
+class Repel(Behavior[RepelParams]):
     """Move away from each seen robot closer than the sphere; the vectors of all are summed."""
 
     name = "Repel"
@@ -32,6 +35,7 @@ class Repel(Behavior):
     def __init__(self, params, world, agents):
         super().__init__(params, world, agents)
         self.cols = self.columns(params.roles)
+        self.col_list = np.arange(world.n_agents)[self.cols].tolist()
 
     def contributes(self) -> bool:
         # Zero unless some robot has another robot of the roles to be repelled by.
@@ -48,14 +52,31 @@ class Repel(Behavior):
         weight = np.divide(r - d, r * d, out=np.zeros(d.shape), where=close)
         return near.sum(weight)
 
+    def kernel(self, s: ScalarPercepts) -> list[Vec]:
+        ox, oy, d, seen = s.geometry()
+        r = self.params.sphere
+        cols = range(len(s.x)) if len(self.col_list) == len(s.x) else self.col_list
+        out = []
+        for i in range(self.agents.start, self.agents.stop):
+            di, vi, oxi, oyi = d[i], seen[i], ox[i], oy[i]
+            sx = sy = 0.0
+            for j in cols:  # in column order, one term at a time, as the dense sum adds
+                dj = di[j]
+                if vi[j] and dj < r and dj > EPS:
+                    w = (r - dj) / (r * dj)
+                    sx += w * oxi[j]
+                    sy += w * oyi[j]
+            out.append((sx, sy))
+        return out
 
-class FollowShillParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", defer_build=True)
-    sphere: float = Field(gt=0, description="R_S: radius of the attraction sphere (m)")
-    role: str = Field(default="shill", description="the role whose closest seen member is followed")
+
+@dataclass(frozen=True, kw_only=True)
+class FollowShillParams:
+    sphere: float = param(gt=0, description="R_S: radius of the attraction sphere (m)")
+    role: str = param("shill", description="the role whose closest seen member is followed")
 
 
-class FollowShill(Behavior):
+class FollowShill(Behavior[FollowShillParams]):
     """Move toward the closest seen robot of a role (the shill), more strongly the farther it is."""
 
     name = "FollowShill"
@@ -66,6 +87,7 @@ class FollowShill(Behavior):
     def __init__(self, params, world, agents):
         super().__init__(params, world, agents)
         self.cols = self.columns([params.role], field="role")
+        self.col_list = np.arange(world.n_agents)[self.cols].tolist()
 
     def __call__(self, p: Percepts) -> np.ndarray:
         r = self.params.sphere
@@ -76,23 +98,42 @@ class FollowShill(Behavior):
         scale = np.divide(1.0, r, out=np.zeros(dmin.shape), where=(dmin <= r) & (dmin > EPS))
         return toward * scale[..., None]
 
+    def kernel(self, s: ScalarPercepts) -> list[Vec]:
+        ox, oy, d, seen = s.geometry()
+        r = self.params.sphere
+        inv = 1.0 / r
+        out: list[Vec] = []
+        for i in range(self.agents.start, self.agents.stop):
+            best, at = math.inf, -1
+            di, vi = d[i], seen[i]
+            for j in self.col_list:  # the closest seen, the lowest column on a tie
+                dj = di[j]
+                if vi[j] and dj <= r and dj < best:
+                    best, at = dj, j
+            if at < 0:  # nobody within R_S: (-0 * 0) as numpy's -offset * 0 gives
+                out.append((-0.0 * 0.0, -0.0 * 0.0))
+                continue
+            scale = inv if best <= r and best > EPS else 0.0
+            out.append((-ox[i][at] * scale, -oy[i][at] * scale))
+        return out
 
-class PursueParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", defer_build=True)
-    distance: float = Field(ge=0, description="pursuit distance behind the centroid (m)")
-    view: float | None = Field(
-        default=None,
+
+@dataclass(frozen=True, kw_only=True)
+class PursueParams:
+    distance: float = param(ge=0, description="pursuit distance behind the centroid (m)")
+    view: float | None = param(
+        None,
         gt=0,
         description="only marks within this distance count (m); all when omitted",
     )
-    role: str = Field(default="mark", description="the role whose centroid is pursued")
-    goal: str = Field(default="goal", description="the region the group is pushed toward")
-    ignore_in: str | None = Field(
-        default=None, description="a region whose occupants do not count (for example the goal)"
+    role: str = param("mark", description="the role whose centroid is pursued")
+    goal: str = param("goal", description="the region the group is pushed toward")
+    ignore_in: str | None = param(
+        None, description="a region whose occupants do not count (for example the goal)"
     )
 
 
-class Pursue(Behavior):
+class Pursue(Behavior[PursueParams]):
     """Head for the point `distance` behind the centroid of the seen marks, as seen from the goal."""
 
     name = "Pursue"
@@ -110,6 +151,7 @@ class Pursue(Behavior):
         self.ignore = (
             None if params.ignore_in is None else self.region(params.ignore_in, "ignore_in")
         )
+        self.col_list = np.arange(world.n_agents)[self.cols].tolist()
 
     def __call__(self, p: Percepts) -> np.ndarray:
         cols, view = self.cols, self.params.view
@@ -130,3 +172,38 @@ class Pursue(Behavior):
         target = centroid + self.params.distance * away
         direction, _ = unit(target - p.pos[:, self.agents])
         return np.where((count > 0)[..., None], direction, 0.0)
+
+    def kernel(self, s: ScalarPercepts) -> list[Vec]:
+        _, _, d, seen = s.geometry()
+        prm = self.params
+        view = prm.view
+        x, y = s.x, s.y
+        cols = self.col_list
+        if self.ignore is not None:
+            c0, c1 = self.ignore.center.tolist()
+            r2 = self.ignore.radius**2
+            keep = [(x[j] - c0) * (x[j] - c0) + (y[j] - c1) * (y[j] - c1) > r2 for j in cols]
+        else:
+            keep = [True] * len(cols)
+        g0, g1 = self.goal.tolist()
+        out: list[Vec] = []
+        for i in range(self.agents.start, self.agents.stop):
+            di, vi = d[i], seen[i]
+            picked = [
+                j
+                for k, j in enumerate(cols)
+                if vi[j] and (view is None or di[j] <= view) and keep[k]
+            ]
+            if not picked:
+                out.append((0.0, 0.0))
+                continue
+            w = 1.0 / len(picked)
+            cx = cy = 0.0
+            for j in picked:  # sum of w * x_j, one term at a time
+                cx += w * x[j]
+                cy += w * y[j]
+            ax, ay, _ = unit_xy(cx - g0, cy - g1)
+            tx, ty = cx + prm.distance * ax, cy + prm.distance * ay
+            ux, uy, _ = unit_xy(tx - x[i], ty - y[i])
+            out.append((ux, uy))
+        return out

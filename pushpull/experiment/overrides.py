@@ -25,6 +25,7 @@ from typing import Any
 from pydantic import BaseModel
 
 from pushpull.errors import Problem, did_you_mean
+from pushpull.parammodels import params_model
 from pushpull.reading import read_bytes
 from pushpull.registry import Registry, UnknownName
 from pushpull.spec import AssemblageSpec, MissionSpec, Origin, ScenarioSpec
@@ -169,14 +170,14 @@ def _params_model(kind: str, data: Any, at: tuple, registry: Registry) -> Any:
     if kind == "assemblage" and len(at) == 3 and at[0] == "behaviors" and at[2] == "params":
         try:
             name = data["behaviors"][at[1]]["behavior"]
-            return registry.get("behavior", name).obj.Params
+            return params_model(registry.get("behavior", name).obj.Params)
         except (KeyError, IndexError, TypeError):
             return None
     if kind == "mission" and "when" in at and isinstance(at[-1], str):
         if at[-1] in COMBINATORS or at[-1] == "when":
             return None
         try:
-            return registry.get("trigger", at[-1]).obj.Params
+            return params_model(registry.get("trigger", at[-1]).obj.Params)
         except UnknownName:
             return None
     return None

@@ -2,25 +2,27 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
 
 from pushpull.behaviors import Behavior, unit
+from pushpull.parameters import param
 from pushpull.world import Percepts
 
 
-class CohesionParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-    sphere: float | None = Field(
-        default=None, gt=0, description="only robots this close attract (m); all seen when omitted"
+@dataclass(frozen=True, kw_only=True)
+class CohesionParams:
+    sphere: float | None = param(
+        None, gt=0, description="only robots this close attract (m); all seen when omitted"
     )
-    neighbors: int | None = Field(
-        default=None,
+    neighbors: int | None = param(
+        None,
         ge=1,
         description="only the k nearest of those attract (the selfish herd); all when omitted",
     )
-    roles: list[str] | None = Field(
-        default=None, description="roles of the robots that attract (all robots when omitted)"
+    roles: list[str] | None = param(
+        None, description="roles of the robots that attract (all robots when omitted)"
     )
 
 

@@ -6,42 +6,43 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
 
 from pushpull.behaviors import BindError
 from pushpull.errors import did_you_mean
+from pushpull.parameters import param
 from pushpull.world import Percepts, Region, World
 
 
-class GroupParams(BaseModel):
+@dataclass(frozen=True, kw_only=True)
+class GroupParams:
     """Which robots make up the group (shared by the shepherd's behaviours and trigger)."""
 
-    model_config = ConfigDict(extra="forbid")
-    role: str = Field(default="mark", description="the role of the robots to be herded")
-    view: float | None = Field(
-        default=None, gt=0, description="only robots this close count (m); all seen when omitted"
+    role: str = param("mark", description="the role of the robots to be herded")
+    view: float | None = param(
+        None, gt=0, description="only robots this close count (m); all seen when omitted"
     )
-    ignore_in: str | None = Field(
-        default=None, description="a region whose occupants no longer count (for example the goal)"
+    ignore_in: str | None = param(
+        None, description="a region whose occupants no longer count (for example the goal)"
     )
-    spacing: float = Field(
-        default=2.0,
+    spacing: float = param(
+        2.0,
         gt=0,
         description="r_a: the robots' interaction distance (m); the group's size scales with it",
     )
-    goal: str = Field(default="goal", description="the region the group is driven to")
-    stragglers: Literal["any", "behind"] = Field(
-        default="any",
+    goal: str = param("goal", description="the region the group is driven to")
+    stragglers: Literal["any", "behind"] = param(
+        "any",
         description="which robots can be stragglers: any (Strömbom), or only those on the far "
         "side of the centroid from the goal (the ones no shill pulls along)",
     )
 
 
+@dataclass(frozen=True, kw_only=True)
 class ShepherdParams(GroupParams):
     """GroupParams plus the shepherd's rule for holding still."""
 
-    halt_within: float | None = Field(
-        default=None,
+    halt_within: float | None = param(
+        None,
         gt=0,
         description="hold still while a counted robot is this close (m); never when omitted",
     )

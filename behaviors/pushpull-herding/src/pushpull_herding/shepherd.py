@@ -14,18 +14,21 @@ push them back (see missions/pusher_rear.yaml).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
-from pydantic import Field
 
 from pushpull.behaviors import Behavior, unit
+from pushpull.parameters import param
 from pushpull.triggers import Trigger
 from pushpull.world import Percepts
 from pushpull_herding.group import Group, GroupParams, GroupSense, ShepherdParams, region
 
 
+@dataclass(frozen=True, kw_only=True)
 class DriveParams(ShepherdParams):
-    distance: float | None = Field(
-        default=None,
+    distance: float | None = param(
+        None,
         ge=0,
         description="distance of the driving point behind the centroid (m); "
         "spacing * sqrt(N) when omitted",
@@ -60,9 +63,10 @@ class Drive(Behavior):
         return _toward(target, p, self.agents, g, self.params.halt_within)
 
 
+@dataclass(frozen=True, kw_only=True)
 class CollectParams(ShepherdParams):
-    distance: float | None = Field(
-        default=None,
+    distance: float | None = param(
+        None,
         ge=0,
         description="distance of the collecting point behind the furthest robot (m); "
         "spacing when omitted",
