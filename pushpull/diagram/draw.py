@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import io
 import math
+from typing import TYPE_CHECKING, Any
 
 from pushpull.diagram.geometry import (
     DOUBLE_GAP,
@@ -22,10 +23,13 @@ from pushpull.diagram.geometry import (
 )
 from pushpull.diagram.nodes import node_text, rule_offset
 
+if TYPE_CHECKING:
+    from matplotlib.typing import RcKeyType
+
 HEAD_LENGTH = 5.5  # arrowheads (pt)
 HEAD_WIDTH = 2.3  # half width (pt)
 
-RC = {
+RC: dict[RcKeyType, Any] = {
     "svg.fonttype": "none",
     "svg.hashsalt": "pushpull-diagram",
     "pdf.fonttype": 42,
@@ -88,7 +92,7 @@ def _draw(ax, d: Drawing) -> None:
         _text(ax, p.title, col["text"], weight="bold")
     for c in d.clusters:
         x0, y0, x1, y1 = c.rect
-        frame = FancyBboxPatch(
+        box = FancyBboxPatch(
             (x0, y0),
             x1 - x0,
             y1 - y0,
@@ -98,8 +102,8 @@ def _draw(ax, d: Drawing) -> None:
             lw=0.6,
             zorder=1,
         )
-        frame.set_linestyle((0, (3.0, 2.0)))
-        ax.add_patch(frame)
+        box.set_linestyle((0, (3.0, 2.0)))
+        ax.add_patch(box)
         _text(ax, c.title, col["text"])
     for e in d.edges:
         color = col["watch"] if e.kind == "watch" else col["edge"]
@@ -119,8 +123,9 @@ def _draw(ax, d: Drawing) -> None:
         # a final state gets a second outline inside the first, the gap filled like the state
         for k, inset in enumerate([0.0, DOUBLE_GAP] if n.final else [0.0]):
             w, h = n.w - 2 * inset, n.h - 2 * inset
+            outline: FancyBboxPatch | Ellipse
             if n.shape == "box":
-                patch = FancyBboxPatch(
+                outline = FancyBboxPatch(
                     (n.x - w / 2, n.y - h / 2),
                     w,
                     h,
@@ -131,9 +136,9 @@ def _draw(ax, d: Drawing) -> None:
                     zorder=3,
                 )
             else:
-                patch = Ellipse((n.x, n.y), w, h, fc=fill, ec=col["stroke"], lw=lw, zorder=3)
-            patch.set_gid(f"state:{key}" + (":inner" if k else ""))
-            ax.add_patch(patch)
+                outline = Ellipse((n.x, n.y), w, h, fc=fill, ec=col["stroke"], lw=lw, zorder=3)
+            outline.set_gid(f"state:{key}" + (":inner" if k else ""))
+            ax.add_patch(outline)
         rule = rule_offset(n, st)
         if rule is not None:
             half = n.w / 2 - (DOUBLE_GAP if n.final else 0.0)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import re
+from typing import Any
 
 import networkx as nx
 from jinja2 import Environment, PackageLoader, StrictUndefined
@@ -220,7 +221,7 @@ def to_mermaid(g: nx.DiGraph, style: Style, direction: str, title: str | None) -
     for role, nodes in role_groups(g):
         prefix = "" if role is None else f"{role}."
         scope = {n: prefix + g.nodes[n].get("cluster", "") for n in nodes}
-        top = {
+        top: dict[str, Any] = {
             "title": mermaid_text(role or ""),
             "id": _role_id(role) if role else "",
             "frame": role is not None,
@@ -372,7 +373,7 @@ def _tikz(d: Drawing, g: nx.DiGraph, stem: str, width: float, height: float) -> 
     for n in d.nodes.values():
         shape = {"ellipse": "ellipse", "circle": "circle", "box": "rectangle, rounded corners=4pt"}
         inset = DOUBLE_GAP / 2 if n.final else 0.0
-        entry = {
+        entry: dict[str, Any] = {
             "id": ids[n.id],
             "x": _num(n.x),
             "y": _num(n.y),

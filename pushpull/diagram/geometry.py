@@ -11,10 +11,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
+from typing import Literal
 
 Pt = tuple[float, float]
 Seg = tuple[Pt, Pt, Pt, Pt]  # a cubic Bézier segment: start, two controls, end
 Rect = tuple[float, float, float, float]  # x0, y0, x1, y1
+FontStyle = Literal["normal", "italic", "oblique"]  # a font's style, as matplotlib names it
 
 LINE_SPACING = 1.3  # line height as a multiple of the font size
 DOUBLE_GAP = 2.2  # gap between the two outlines of a final state (pt)
@@ -64,7 +66,9 @@ class Style:
 
 
 @lru_cache(maxsize=4096)
-def text_width(text: str, size: float, font: str, weight: str = "normal", style: str = "normal"):
+def text_width(
+    text: str, size: float, font: str, weight: str = "normal", style: FontStyle = "normal"
+):
     """Width in points of one line of text, as matplotlib sets it."""
     from matplotlib.font_manager import FontProperties
     from matplotlib.textpath import TextToPath
@@ -74,7 +78,9 @@ def text_width(text: str, size: float, font: str, weight: str = "normal", style:
     return float(w)
 
 
-def block_size(lines: list[str], size: float, font: str, weight="normal", style="normal"):
+def block_size(
+    lines: list[str], size: float, font: str, weight: str = "normal", style: FontStyle = "normal"
+):
     """(width, height) of lines of text set one under another."""
     w = max((text_width(s, size, font, weight, style) for s in lines), default=0.0)
     return w, len(lines) * size * LINE_SPACING
@@ -255,9 +261,9 @@ class Drawing:
         for _, lab in self.labels():
             xs += [lab.rect[0], lab.rect[2]]
             ys += [lab.rect[1], lab.rect[3]]
-        for p in [*self.panels, *self.clusters]:
-            xs += [p.rect[0], p.rect[2]]
-            ys += [p.rect[1], p.rect[3]]
+        for box in [*self.panels, *self.clusters]:
+            xs += [box.rect[0], box.rect[2]]
+            ys += [box.rect[1], box.rect[3]]
         m = self.margin
         return (min(xs) - m, min(ys) - m, max(xs) + m, max(ys) + m)
 
@@ -283,12 +289,12 @@ class Drawing:
             for b in nodes[i + 1 :]:
                 if rects_overlap(a.rect, b.rect, pad) and (a.hits(b.rect) or b.hits(a.rect)):
                     out.append(f"states {a.id} and {b.id} overlap")
-        for i, (ka, a) in enumerate(labels):
-            for kb, b in labels[i + 1 :]:
-                if rects_overlap(a.rect, b.rect, pad):
+        for i, (ka, la) in enumerate(labels):
+            for kb, lb in labels[i + 1 :]:
+                if rects_overlap(la.rect, lb.rect, pad):
                     out.append(f"labels of {ka} and {kb} overlap")
             for n in nodes:
-                if n.hits(a.rect, pad):
+                if n.hits(la.rect, pad):
                     out.append(f"label of {ka} overlaps state {n.id}")
         for e in self.edges:
             pts = e.points()

@@ -42,7 +42,7 @@ def graph_data(g: nx.DiGraph) -> dict[str, Any]:
 
 def graph_from_data(data: dict[str, Any]) -> nx.DiGraph:
     """The graph `graph_data` described (pairs read back from JSON lists become tuples)."""
-    g = nx.DiGraph(**data["graph"])
+    g: nx.DiGraph[str] = nx.DiGraph(**data["graph"])
     for n in data["nodes"]:
         attrs = {k: v for k, v in n.items() if k != "id"}
         if "behaviors" in attrs:
@@ -72,7 +72,7 @@ def team_graph(
 
     registry = registry or default_registry()
     team = team or compile_team(scenario, registry)
-    g = nx.DiGraph(kind="team", name=scenario.spec.name, roles=[], initial={})
+    g: nx.DiGraph[str] = nx.DiGraph(kind="team", name=scenario.spec.name, roles=[], initial={})
     parts: dict[str, nx.DiGraph] = {}
     for role in team.roles:
         sub = mission_graph(role.mission, registry, role.bound)
@@ -83,13 +83,13 @@ def team_graph(
             g.add_node(f"{role.name}.{n}", role=role.name, **data)
         for u, v, data in sub.edges(data=True):
             g.add_edge(f"{role.name}.{u}", f"{role.name}.{v}", **data)  # transition or enter
-    for role, sub in parts.items():
+    for name, sub in parts.items():
         for u, v, data in sub.edges(data=True):
             for wrole, wstate in data["watches"]:
-                src, dst = f"{wrole}.{wstate}", f"{role}.{u}"
-                if wrole == role or src not in g:
+                src, dst = f"{wrole}.{wstate}", f"{name}.{u}"
+                if wrole == name or src not in g:
                     continue
                 if not g.has_edge(src, dst):
                     g.add_edge(src, dst, kind="watch", transitions=[])
-                g.edges[src, dst]["transitions"].append((f"{role}.{u}", f"{role}.{v}"))
+                g.edges[src, dst]["transitions"].append((f"{name}.{u}", f"{name}.{v}"))
     return g

@@ -206,7 +206,7 @@ def _order(ranks: list[list[_V]]) -> None:
     for it in range(12):
         down = it % 2 == 0
         seq = range(1, len(ranks)) if down else range(len(ranks) - 2, -1, -1)
-        for r in seq:
+        for at in seq:
             idx = index()
 
             def key(v, idx=idx, down=down):
@@ -215,7 +215,7 @@ def _order(ranks: list[list[_V]]) -> None:
                     return idx[id(v)]
                 return sum(idx[id(w)] for w, _ in nb) / len(nb)
 
-            ranks[r].sort(key=key)
+            ranks[at].sort(key=key)
         n = total()
         if n < best_n:
             best, best_n = [list(r) for r in ranks], n
@@ -355,7 +355,7 @@ def layered(
         else:
             dag.append((u, v, u, v, False))
     layer = {n: 0 for n in g.nodes}
-    h = nx.DiGraph()
+    h: nx.DiGraph[str] = nx.DiGraph()
     h.add_nodes_from(g.nodes)
     h.add_edges_from((a, b) for a, b, *_ in dag)
     for n in nx.topological_sort(h):
@@ -367,6 +367,7 @@ def layered(
         rs, os_ = ext(s.w, s.h)
         verts[n] = _V(n, "state", 2 * layer[n], os_ / 2, os_ / 2, rs)
     loops: dict[str, tuple[list[Seg], Label]] = {}
+    lab: Label | None  # one label's text at a time, here and below
     for n in g.nodes:
         if not g.has_edge(n, n):
             continue
@@ -389,15 +390,15 @@ def layered(
         ra, rb = verts[a].rank, verts[b].rank
         mid = ra + 1 + 2 * ((rb - ra) // 4)
         chain = _Chain(u, v, rev, [verts[a]])
-        for r in range(ra + 1, rb):
-            if r == mid:
+        for rank in range(ra + 1, rb):
+            if rank == mid:
                 lab = transition_label(g, u, v, style)
                 lrs, los = ext(lab.w, lab.h)
-                x = _V(f"label{k}", "label", r, 2.0, CLEAR + los, lrs)
+                x = _V(f"label{k}", "label", rank, 2.0, CLEAR + los, lrs)
                 x.label = lab
                 chain.label = x
             else:
-                x = _V(f"bend{k}.{r}", "dummy", r)
+                x = _V(f"bend{k}.{rank}", "dummy", rank)
             chain.verts.append(x)
         chain.verts.append(verts[b])
         for p, q in zip(chain.verts, chain.verts[1:], strict=False):
@@ -431,7 +432,13 @@ def layered(
             v.side = outside.get(id(v), label_side)
         for c1 in chains:
             for c2 in chains:
-                if c1.label in labs and c2.label in labs and (c1.u, c1.v) == (c2.v, c2.u):
+                if (
+                    c1.label is not None
+                    and c2.label is not None
+                    and c1.label in labs
+                    and c2.label in labs
+                    and (c1.u, c1.v) == (c2.v, c2.u)
+                ):
                     i1, i2 = r.index(c1.label), r.index(c2.label)
                     c1.label.side = -1 if i1 < i2 else 1
                     c1.label.pair = True
@@ -532,11 +539,12 @@ def layered(
         for t in tries:
             e.segs = route(c, *t)
             # clear of other labels by more than its own label is of it; else the least bad
-            n = _line_conflicts(e, d, CLEAR + LABEL_MARGIN)
-            if n < best_n:
-                best, best_n = e.segs, n
-            if n == 0:
+            conflicts = _line_conflicts(e, d, CLEAR + LABEL_MARGIN)
+            if conflicts < best_n:
+                best, best_n = e.segs, conflicts
+            if conflicts == 0:
                 break
+        assert best is not None  # the first try is the best so far
         e.segs = best
     return d
 
@@ -713,8 +721,8 @@ def _circular_at(g: nx.DiGraph, style: Style, radius: float) -> Drawing:
     lines = [e for e in d.edges if e.kind == "transition"]
     points: dict[int, list[Pt]] = {}  # each line's points: the curves are fixed from here on
     for e, seg, side in pending:
+        assert e.label is not None
         lab = e.label
-        assert lab is not None
         spot = None
         for t in (0.5, 0.4, 0.6, 0.3, 0.7, 0.22, 0.78, 0.15, 0.85):
             for sgn in (side, -side):
@@ -793,7 +801,9 @@ def team(g: nx.DiGraph, style: Style, layout: str = "layered", direction: str = 
     drawings: list[tuple[str, nx.DiGraph]] = []
     for role in g.graph["roles"]:
         # built in the team graph's order (a subgraph view would iterate a set)
-        sub = nx.DiGraph(kind="mission", role=role, initial=g.graph["initial"][role])
+        sub: nx.DiGraph[str] = nx.DiGraph(
+            kind="mission", role=role, initial=g.graph["initial"][role]
+        )
         sub.add_nodes_from((n, data) for n, data in g.nodes(data=True) if data["role"] == role)
         sub.add_edges_from(
             (u, v, data)

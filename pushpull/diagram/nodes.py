@@ -10,6 +10,7 @@ import networkx as nx
 from pushpull.diagram.geometry import (
     DOUBLE_GAP,
     LINE_SPACING,
+    FontStyle,
     NodeShape,
     Style,
     fmt_gain,
@@ -101,11 +102,14 @@ def _gain_w(gain: str, style: Style) -> float:
     return text_width(gain, style.label_size, style.font)
 
 
-def _lines(shape: NodeShape, style: Style) -> list[tuple[str, str, float, str, str, str]]:
+Line = tuple[str, str, float, str, FontStyle, str]  # text, gain, size, weight, style, kind
+
+
+def _lines(shape: NodeShape, style: Style) -> list[Line]:
     """(text, gain, size, weight, style, kind) top to bottom; kind is title|sub|row|note."""
     s = style.label_size
     bold = "bold" if shape.shape == "box" else "normal"
-    lines = [(shape.title, "", style.size, bold, "normal", "title")]
+    lines: list[Line] = [(shape.title, "", style.size, bold, "normal", "title")]
     if shape.subtitle:
         lines.append((shape.subtitle, "", s, "normal", "italic", "sub"))
     lines += [(name, gain, s, "normal", "normal", "row") for name, gain in shape.rows]
