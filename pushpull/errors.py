@@ -1,4 +1,5 @@
-"""One exception root for mistakes in users' files, with a location for each problem."""
+"""One exception root, `PushpullError`, carrying the command's exit code; and the problems of
+users' files, each with its location (`SpecError`)."""
 
 from __future__ import annotations
 
@@ -43,8 +44,26 @@ class Problem:
         return f"{self.file}:{self.line}:{self.col}: error: {self.message}"
 
 
-class SpecError(Exception):
+class PushpullError(Exception):
+    """The root of pushpull's errors: the command line prints one as `pushpull: error: ...`
+    (a `SpecError` as its problems) and exits with its `exit_code`.
+
+    `exit_code` is 2 for a user's mistake in files or arguments, 1 for a run that failed.
+    """
+
+    exit_code: int = 2
+
+
+class UsageError(PushpullError):
+    """Arguments that cannot be used together or as given; the message says why."""
+
+    exit_code = 2
+
+
+class SpecError(PushpullError):
     """A user's file (mission, assemblage, scenario) is invalid; carries every problem found."""
+
+    exit_code = 2
 
     def __init__(self, problems: Iterable[Problem]):
         self.problems = list(problems)
