@@ -2,72 +2,21 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
-from pushpull.behaviors.base import Behavior, BindError
+from pushpull.behaviors.base import BindError
 from pushpull.errors import Problem, SpecError
 from pushpull.registry import Registry, default_registry
-from pushpull.spec import Blocks, Mission, Origin, Scenario, ScenarioSpec, TriggerNode
+from pushpull.spec import Blocks, Origin, Scenario, ScenarioSpec, TriggerNode
+from pushpull.team import (
+    CompiledAssemblage,
+    CompiledRole,
+    CompiledTransition,
+    Motion,
+    Team,
+)
 from pushpull.triggers import Combined, InScope, StateTable, Trigger
 from pushpull.world import Region, World
-
-
-@dataclass
-class CompiledAssemblage:
-    """A weighted sum of bound behaviours."""
-
-    name: str
-    gains: list[float]
-    behaviors: list[Behavior]
-    labels: list[str]
-
-
-@dataclass
-class CompiledTransition:
-    source: int  # global state id
-    target: int
-    trigger: Trigger
-
-
-@dataclass
-class CompiledRole:
-    """One role's FSA as tables over global state ids."""
-
-    name: str
-    agents: slice
-    mission: Mission
-    state_names: list[str]
-    first_state: int  # global id of this role's first state
-    initial: int
-    assemblages: list[CompiledAssemblage]
-    assemblage_of_state: np.ndarray  # [n_states] index into assemblages
-    transitions: list[CompiledTransition]
-    #: The bound trigger of each parsed trigger (by `id()` of the mission's TriggerNode, for the
-    #: top mission and its sub-missions), as diagrams label them.
-    bound: dict[int, Trigger] = field(default_factory=dict)
-
-
-@dataclass
-class Team:
-    """Everything the runtime needs: the world, every role, and the global state tables."""
-
-    world: World
-    roles: list[CompiledRole]
-    state_names: list[str]  # "role.state", by global id
-    urges: np.ndarray  # [S] bool
-    stop_when: Trigger | None
-    measure_agents: slice
-    measure_region: Region
-    scenario: Scenario
-    placements: dict[str, dict] = field(default_factory=dict)
-    draws: int = 0  # uniform numbers per robot per step that random triggers need
-
-    def triggers(self) -> list[Trigger]:
-        """Every compiled trigger expression: each transition's, then `stop_when`'s."""
-        out = [t.trigger for role in self.roles for t in role.transitions]
-        return out if self.stop_when is None else [*out, self.stop_when]
 
 
 def obstacles_of(spec: ScenarioSpec) -> tuple[np.ndarray, np.ndarray]:
@@ -216,6 +165,12 @@ def compile_team(scenario: Scenario, registry: Registry | None = None) -> Team:
         stop_when=stop,
         measure_agents=roles[spec.measure.role],
         measure_region=world.regions[spec.measure.region],
+        motion=Motion(
+            speed=spec.motion.speed,
+            max_speed=spec.motion.max_speed,
+            mode=spec.motion.mode,
+            updates=spec.motion.updates,
+        ),
         scenario=scenario,
     )
     # Each random trigger gets its own columns of the step's uniform numbers.

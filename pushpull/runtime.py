@@ -8,13 +8,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from pushpull.behaviors.base import Behavior
-from pushpull.compile import Team
 from pushpull.neighbors import choose
 from pushpull.reference import reference_forced
 from pushpull.seeding import NOISE, ORDER, TRIGGERS, trial_rng, trial_seeds
 from pushpull.smallteam import SmallTeam, applies
-from pushpull.spec import Motion
 from pushpull.target import Target
+from pushpull.team import Motion, Team
 from pushpull.world import Percepts
 
 NOISE_BLOCK = 256  # steps of noise drawn at once per trial (does not change the numbers)
@@ -107,7 +106,7 @@ class Runtime:
         pairs = list(zip(self.seeds, self.trials, strict=True))
         auto = choose(team.world.n_agents, len(self.trials))
         self.neighbors = auto if neighbors is None else neighbors
-        self.motion = team.scenario.spec.motion
+        self.motion = team.motion
         self._rngs = [trial_rng(s, t, NOISE) for s, t in pairs]
         self.asynchronous = self.motion.updates == "asynchronous"
         self._order_rngs = [trial_rng(s, t, ORDER) for s, t in pairs] if self.asynchronous else []

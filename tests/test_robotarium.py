@@ -15,16 +15,16 @@ import numpy as np
 import pytest
 import yaml
 
+from pushpull.bundle import modules
 from pushpull.cli import main
 from pushpull.compile import compile_team
 from pushpull.errors import SpecError
-from pushpull.robotarium import controller, drive, robotarium_target
-from pushpull.robotarium.controller import Controller
+from pushpull.program import load_program, program_data
+from pushpull.robotarium import drive
 from pushpull.robotarium.drive import Limits, RpsMissing, find_rps, go_to, limit_unicycle
-from pushpull.robotarium.export import render, team_data
-from pushpull.robotarium.target import check_start, start_poses
-from pushpull.runtime import NOISE_BLOCK, Runtime
-from pushpull.seeding import NOISE
+from pushpull.robotarium.export import render
+from pushpull.robotarium.target import check_start, robotarium_target, start_poses
+from pushpull.runtime import Runtime
 from pushpull.sim import Simulator
 from pushpull.spec import load_scenario
 
@@ -391,16 +391,11 @@ def test_the_demonstration_brings_the_marks_in_without_violations(tmp_path):
     assert (tmp_path / "trace.csv").is_file() and (tmp_path / "trajectories.png").is_file()
 
 
-# --- the exported controller --------------------------------------------------------------
+# --- the team as data, as the exported script reads it -----------------------------------------
 class _Recording(Simulator):
     def __init__(self, *args):
         super().__init__(*args)
-        self.seen, self.sent = [], []
-
-    def sense(self):
-        p = super().sense()
-        self.seen.append(p[0].copy())
-        return p
+        self.sent = []
 
     def act(self, velocity, active):
         self.sent.append(velocity[0].copy())
@@ -408,30 +403,31 @@ class _Recording(Simulator):
 
 
 def _compare(path: Path, steps: int | None = None) -> int:
+    """The team read back from its plain data (JSON, as the script holds it) commands the
+    compiled team's velocities at every step."""
     scenario = load_scenario(path)
     team = compile_team(scenario)
     seed = scenario.spec.seed
     steps = steps or scenario.spec.steps
-    sim = _Recording(scenario.spec, team.world, seed, [0])
-    result = Runtime(team, sim, seed, [0]).run(steps)
-    ctl = Controller(team_data(team, seed, steps))
-    for pos, sent in zip(sim.seen, sim.sent, strict=False):
-        assert np.array_equal(ctl.step(pos), sent)
-    assert ctl.state_names() == [team.state_names[s] for s in ctl.state]
-    if result.steps_run[0] < steps:
-        assert ctl.step(sim.seen[-1]) is None  # the stop condition, at the same step
-    assert ctl.summary()["steps"] == result.steps_run[0]
-    return len(sim.sent)
+    sent = []
+    for t in (team, load_program(json.loads(json.dumps(program_data(team))))):
+        sim = _Recording(scenario.spec, team.world, seed, [0])
+        result = Runtime(t, sim, seed, [0]).run(steps, record=True)
+        sent.append((sim.sent, result))
+    (a, ra), (b, rb) = sent
+    assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    assert np.array_equal(ra.trace_state, rb.trace_state)
+    return len(a)
 
 
 @pytest.mark.parametrize(
     "path", [SCENARIO, ROOT / "scenarios/default.yaml"], ids=["robotarium", "paper"]
 )
-def test_exported_controller_commands_pushpulls_velocities(path):
+def test_the_program_commands_pushpulls_velocities(path):
     assert _compare(path) > 400
 
 
-def test_exported_controller_covers_every_builtin(write):
+def test_the_program_covers_every_builtin(write):
     """Obstacles, line of sight, held wander, ignore_in, urged range and every combinator."""
     write(
         "asm/all.yaml",
@@ -506,13 +502,6 @@ def test_exported_controller_covers_every_builtin(write):
     assert _compare(normalize) > 250
 
 
-def test_controller_constants_are_pushpulls():
-    assert (controller.NOISE_STREAM, controller.NOISE_BLOCK) == (NOISE, NOISE_BLOCK)
-    from pushpull.behaviors.base import EPS
-
-    assert controller.EPS == EPS
-
-
 # --- the exported submission ------------------------------------------------------------------
 ALLOWED = {
     "__future__",
@@ -523,6 +512,7 @@ ALLOWED = {
     "types",
     "importlib",
     "inspect",
+    "pushpull",
     "dataclasses",
     "math",
     "os",
@@ -555,9 +545,15 @@ def test_export_writes_a_self_contained_script(tmp_path):
     compile(source, "main.py", "exec")
 
 
-def test_embedded_modules_import_nothing_else():
-    for mod in (controller, drive):
-        assert _imports(Path(mod.__file__).read_text()) <= ALLOWED
+def test_carried_modules_import_only_what_the_robotarium_has(tmp_path):
+    from pushpull.robotarium.export import PROVIDED, ROOTS
+
+    carried = modules([*ROOTS, "pushpull.behaviors", "pushpull.triggers"], {"pushpull"}, PROVIDED)
+    names = {m.name for m in carried}
+    assert {"pushpull.runtime", "pushpull.smallteam", "pushpull.behaviors.social"} <= names
+    assert not names & {"pushpull.spec", "pushpull.compile", "pushpull.parammodels"}
+    for m in carried:
+        assert "pydantic" not in _imports(m.source), m.name
 
 
 def test_export_rejects_bad_options(tmp_path):
@@ -601,8 +597,7 @@ def test_exported_script_matches_the_target_in_process(tmp_path):
     assert record["violations"] == target.report()["violations"]
 
 
-def test_export_refuses_triggers_the_script_lacks_and_resolves_sub_missions(write):
-    from pushpull.errors import SpecError
+def test_every_trigger_and_sub_missions_export_and_run_as_in_simulation(write):
 
     lib = f"assemblages: [{ROOT / 'assemblages'}]\n"
     shill = (ROOT / "missions/shill.yaml").read_text()
@@ -610,9 +605,6 @@ def test_export_refuses_triggers_the_script_lacks_and_resolves_sub_missions(writ
         "near.yaml",
         lib + shill.replace("any_of:", "any_of:\n        - near: {role: mark, range: 0.3}"),
     )
-    team = compile_team(load_scenario(SCENARIO, override={"shill": near}))
-    with pytest.raises(SpecError, match=r"implements the built-in triggers .* uses 'near'"):
-        team_data(team, 1, 10)
     # The pusher's PushToGoal runs a sub-mission, left through its exit: the shill's
     # role_state on PushToGoal names the state inside it, which the script knows.
     write(
@@ -634,13 +626,52 @@ transitions:
     pusher = pusher[: pusher.index("  - from: PushToGoal")]
     paper_shill = write("shill.yaml", lib + shill)
     files = {"pusher": write("pusher.yaml", pusher), "shill": paper_shill}
-    team = compile_team(load_scenario(SCENARIO, override=files))
-    data = team_data(team, 1, 10)
-    shill_role = next(r for r in data["roles"] if r["name"] == "shill")
-    watch = shill_role["transitions"][0]["trigger"]["children"][0]
-    assert watch["params"]["states"] == ["PushToGoal/Push"]
-    # A transition from the state running the sub-mission is refused.
+    # ... and a transition from the state running the sub-mission (an InScope trigger).
     write("pusher.yaml", pusher + "  - {from: PushToGoal, to: Done, when: {after: {steps: 900}}}\n")
-    team = compile_team(load_scenario(SCENARIO, override=files))
-    with pytest.raises(SpecError, match="has no sub-missions; role 'pusher'"):
-        team_data(team, 1, 10)
+    for scenario in (
+        load_scenario(SCENARIO, override={"shill": near}),
+        load_scenario(SCENARIO, override=files),
+    ):
+        team = compile_team(scenario)
+        ns = _load_script_text(render(scenario, steps=40)["main.py"], write)
+        again = ns["load_program"](ns["PROGRAM"])
+        runs = []
+        for t in (team, again):
+            sim = _Recording(scenario.spec, team.world, 3, [0])
+            runs.append((Runtime(t, sim, 3, [0]).run(40, record=True), sim.sent))
+        assert runs[0][0].trace_state.tobytes() == runs[1][0].trace_state.tobytes()
+        assert all(np.array_equal(a, b) for a, b in zip(runs[0][1], runs[1][1], strict=True))
+
+
+def _load_script_text(text: str, write) -> dict:
+    return _load_script(write("exported/main.py", text))
+
+
+def test_a_class_that_cannot_travel_is_refused_at_its_line(monkeypatch):
+    """A plugin whose parameters are a pydantic model: located at the assemblage's line."""
+    from pydantic import BaseModel, ConfigDict
+
+    from pushpull.behaviors import Repel
+    from pushpull.errors import SpecError
+    from pushpull.robotarium import export
+
+    class LegacyParams(BaseModel):
+        model_config = ConfigDict(extra="forbid")
+        sphere: float
+
+    class Legacy(Repel):
+        Params = LegacyParams
+
+    scenario = load_scenario(SCENARIO)
+    team = compile_team(scenario)
+    for role in team.roles:
+        for asm in role.assemblages:
+            asm.behaviors = [
+                Legacy(b.params, b.world, b.agents) if type(b) is Repel else b
+                for b in asm.behaviors
+            ]
+    with pytest.raises(SpecError) as caught:
+        export._carried(scenario, team)
+    problem = caught.value.problems[0]
+    assert problem.line > 0 and "pydantic model" in problem.message
+    assert problem.file.endswith(".yaml") and "assemblages" in problem.file

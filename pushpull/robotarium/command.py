@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 from pushpull.cliargs import add_force
+from pushpull.errors import UsageError
 
 
 def cmd_export(args: argparse.Namespace) -> int:
@@ -18,12 +18,10 @@ def cmd_export(args: argparse.Namespace) -> int:
     for flag, value in (("--seed", args.seed), ("--steps", args.steps)):
         if value is not None and value < (1 if flag == "--steps" else 0):
             least = 1 if flag == "--steps" else 0
-            print(f"pushpull: error: {flag} must be at least {least}", file=sys.stderr)
-            return 2
+            raise UsageError(f"{flag} must be at least {least}")
     out = Path(args.out)
     if out.exists() and not out.is_dir():
-        print(f"pushpull: error: {out} exists and is not a folder", file=sys.stderr)
-        return 2
+        raise UsageError(f"{out} exists and is not a folder")
     check_new_files([out / name for name in EXPORT_FILES], args.force, "--out")
     written = export(load_scenario(args.scenario), out, seed=args.seed, steps=args.steps)
     for path in written:

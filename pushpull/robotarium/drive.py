@@ -35,8 +35,22 @@ INSTALL = (
 INSTALL_CURRENT = "pip install git+https://github.com/robotarium/robotarium_python_simulator"
 
 
-class RpsMissing(ImportError):
+def _root() -> tuple[type, ...]:
+    """pushpull's exception root, as a base for RpsMissing: none in a copy of this module.
+
+    An exported script embeds this module, where pushpull is not installed; there the name
+    is not `pushpull.robotarium.drive` and nothing is imported. pushpull.errors needs only
+    the standard library.
+    """
+    if __name__ != "pushpull.robotarium.drive":
+        return ()
+    return (importlib.import_module("pushpull.errors").PushpullError,)
+
+
+class RpsMissing(*_root(), ImportError):  # type: ignore[misc]  # a base known at import
     """The Robotarium's Python library is not installed, or is not a generation we know."""
+
+    exit_code = 2
 
 
 @dataclass

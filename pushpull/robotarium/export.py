@@ -1,24 +1,26 @@
 """`pushpull robotarium export`: a scenario as a self-contained Robotarium submission.
 
 The script written needs only what the Robotarium provides (numpy, scipy, matplotlib, cvxopt
-and rps): the compiled team is embedded as plain data, and pushpull's runtime and driver are
-embedded as the numpy-only modules `controller` and `drive` of this package.
+and rps): the compiled team travels as plain data (`pushpull.program`), and pushpull's own
+run-time modules, with the plugins' modules the missions use, travel as their sources
+(`pushpull.bundle`), so the Robotarium runs the code that runs in simulation.
 """
 
 from __future__ import annotations
 
+import json
 import math
-import pprint
 from pathlib import Path
 from typing import Any
 
 import jinja2
 
-from pushpull.behaviors import BUILTIN_BEHAVIORS
+from pushpull.bundle import Unbundlable, modules
 from pushpull.compile import Team, compile_team
 from pushpull.errors import Problem, SpecError
 from pushpull.output import write_atomic
-from pushpull.robotarium import controller, drive
+from pushpull.parameters import is_declaration
+from pushpull.program import program_data
 from pushpull.robotarium.drive import Limits, startup_spacing
 from pushpull.robotarium.target import (
     BARRIER_GAIN,
@@ -29,151 +31,103 @@ from pushpull.robotarium.target import (
     startup_seed,
 )
 from pushpull.run import world_info
-from pushpull.spec import Scenario
+from pushpull.spec import Mission, Scenario, TriggerNode
 from pushpull.tracecompare import RUN_FILE, RUN_FORMAT
-from pushpull.triggers import (
-    After,
-    AllInRegion,
-    Combined,
-    InRegion,
-    InScope,
-    RoleAbsent,
-    RoleState,
-    Trigger,
-    Urged,
-)
 
 TEMPLATES = Path(__file__).resolve().parent.parent / "templates" / "robotarium"
 #: The files an export writes into its folder.
 EXPORT_FILES = ("main.py", "README.md")
+#: What the Robotarium's servers provide besides the standard library (its libraries.txt).
+PROVIDED = {"numpy", "scipy", "matplotlib", "cvxopt", "rps", "yaml", "networkx", "jinja2"}
+#: The modules the script itself imports.
+ROOTS = [
+    "pushpull.program",
+    "pushpull.runtime",
+    "pushpull.target",
+    "pushpull.robotarium.drive",
+    "pushpull.robotarium.robots",
+]
 
 
-def _unsupported(team: Team, what: str, name: str, role: str, known: list[str]) -> SpecError:
-    return SpecError(
-        [
-            Problem(
-                str(team.scenario.file),
-                0,
-                0,
-                f"the exported script implements the built-in {what}s {', '.join(known)} "
-                f"only; role '{role}' uses '{name}'",
-            )
-        ]
-    )
-
-
-#: The triggers the exported script implements (pushpull/robotarium/controller.py).
-EXPORTED_TRIGGERS = (Urged, RoleState, RoleAbsent, After, InRegion, AllInRegion)
-
-
-def _trigger_data(trig: Trigger, team: Team, role: str) -> dict[str, Any]:
-    if isinstance(trig, Combined):
-        return {"op": trig.op, "children": [_trigger_data(c, team, role) for c in trig.children]}
-    if isinstance(trig, InScope):
-        raise SpecError(
-            [
-                Problem(
-                    str(team.scenario.file),
-                    0,
-                    0,
-                    "the exported script has no sub-missions; role "
-                    f"'{role}' has a transition from a state running one ('{trig.describe()}')",
-                )
-            ]
-        )
-    if type(trig) not in EXPORTED_TRIGGERS:
-        known = sorted(t.name for t in EXPORTED_TRIGGERS)
-        raise _unsupported(team, "trigger", trig.name, role, known)
-    params = trig.params.model_dump()
-    if isinstance(trig, RoleState):  # a state running a sub-mission: every state inside it
-        params["states"] = [team.state_names[i].split(".", 1)[1] for i in trig.ids]
-    return {"trigger": trig.name, "params": params}
-
-
-def team_data(team: Team, seed: int, steps: int) -> dict[str, Any]:
-    """The compiled team as plain data (numbers, strings, lists, dicts) for `controller`."""
-    world, spec = team.world, team.scenario.spec
-    known = sorted(b.name for b in BUILTIN_BEHAVIORS)
-    roles = []
+def _classes(team: Team) -> list[type]:
+    """Every behaviour and trigger class the team binds."""
+    found: dict[type, None] = {}
     for role in team.roles:
-        assemblages = []
         for asm in role.assemblages:
-            terms = []
-            for gain, beh in zip(asm.gains, asm.behaviors, strict=True):
-                if type(beh) not in BUILTIN_BEHAVIORS:
-                    raise _unsupported(team, "behaviour", beh.name, role.name, known)
-                terms.append(
-                    {"behavior": beh.name, "gain": gain, "params": beh.params.model_dump()}
-                )
-            assemblages.append({"name": asm.name, "terms": terms})
-        roles.append(
-            {
-                "name": role.name,
-                "start": role.agents.start,
-                "stop": role.agents.stop,
-                "states": role.state_names,
-                "first_state": role.first_state,
-                "initial": role.initial,
-                "assemblage_of_state": role.assemblage_of_state.tolist(),
-                "assemblages": assemblages,
-                "transitions": [
-                    {
-                        "source": t.source,
-                        "target": t.target,
-                        "trigger": _trigger_data(t.trigger, team, role.name),
-                    }
-                    for t in role.transitions
-                ],
-            }
-        )
-    state_ids = {
-        r.name: {s: r.first_state + i for i, s in enumerate(r.state_names)} for r in team.roles
-    }
-    return {
-        "scenario": spec.name,
-        "n_agents": world.n_agents,
-        "bounds": [float(v) for v in world.bounds],
-        "regions": {
-            k: {"center": r.center.tolist(), "radius": float(r.radius)}
-            for k, r in world.regions.items()
-        },
-        "obstacles": [
-            {"center": c.tolist(), "radius": float(r)}
-            for c, r in zip(world.obstacle_centers, world.obstacle_radii, strict=True)
-        ],
-        "attributes": {
-            k: [None if math.isnan(v) else float(v) for v in vals]
-            for k, vals in world.attributes.items()
-        },
-        "state_ids": state_ids,
-        "state_names": team.state_names,
-        "urges": team.urges.tolist(),
-        "roles": roles,
-        "stop_when": None
-        if team.stop_when is None
-        else _trigger_data(team.stop_when, team, "(stop_when)"),
-        "measure": {
-            "role": spec.measure.role,
-            "start": team.measure_agents.start,
-            "stop": team.measure_agents.stop,
-            "region": spec.measure.region,
-        },
-        "motion": {
-            "speed": spec.motion.speed,
-            "max_speed": spec.motion.max_speed,
-            "mode": spec.motion.mode,
-        },
-        "seed": seed,
-        "steps": steps,
-    }
+            found.update((type(b), None) for b in asm.behaviors)
+        for t in role.transitions:
+            found.update((type(leaf), None) for leaf in t.trigger.leaves())
+    if team.stop_when is not None:
+        found.update((type(leaf), None) for leaf in team.stop_when.leaves())
+    return list(found)
 
 
-def module_body(module) -> str:
-    """A standalone module's source without its `from __future__` line (the script has one)."""
-    text = Path(module.__file__).read_text()
-    return "\n".join(
-        ln for ln in text.splitlines() if not ln.startswith("from __future__ import")
-    ).strip()
+def _where(scenario: Scenario, cls: type) -> Problem:
+    """The first place a file names `cls` (an assemblage's behaviour, a mission's trigger)."""
+    name = getattr(cls, "name", cls.__name__)
+
+    def nodes(node: TriggerNode):
+        yield node
+        for child in node.children:
+            yield from nodes(child)
+
+    def search(mission: Mission) -> Problem | None:
+        for asm in mission.assemblages.values():
+            for term in asm.terms:
+                if term.use.behavior == name:
+                    return term.origin.problem("", ("behavior",))
+        for top in mission.triggers:
+            for node in nodes(top):
+                if node.name == name and node.params is not None:
+                    return node.origin.problem("", (name,), key=True)
+        for sub in mission.subs.values():
+            found = search(sub)
+            if found is not None:
+                return found
+        return None
+
+    for mission in scenario.missions.values():
+        found = search(mission)
+        if found is not None:
+            return found
+    return Problem(str(scenario.file), 0, 0, "")
+
+
+def _refuse(scenario: Scenario, cls: type, why: str) -> SpecError:
+    at = _where(scenario, cls)
+    return SpecError([Problem(at.file, at.line, at.col, why)])
+
+
+def _carried(scenario: Scenario, team: Team) -> list:
+    """The modules the script carries; a located error for a class that cannot travel."""
+    classes = _classes(team)
+    for cls in classes:
+        if not is_declaration(cls.Params):
+            raise _refuse(
+                scenario,
+                cls,
+                f"'{cls.name}' ({cls.__module__}) declares its parameters as a pydantic model, "
+                "which the Robotarium does not have: declare them as a dataclass of "
+                "pushpull.parameters.param fields to export it (docs/plugins.md)",
+            )
+    ours = {"pushpull"} | {cls.__module__.split(".")[0] for cls in classes}
+    roots = [*ROOTS, *(cls.__module__ for cls in classes)]
+    try:
+        return modules(roots, ours, PROVIDED)
+    except Unbundlable as exc:
+        owner = next((c for c in classes if c.__module__ == exc.module), classes[0])
+        raise _refuse(
+            scenario,
+            owner,
+            f"the exported script would need {exc.imported!r} (imported by {exc.module}), "
+            "which the Robotarium does not provide (it has numpy, scipy, matplotlib, cvxopt, "
+            "PyYAML, networkx and Jinja2)",
+        ) from None
+
+
+def _literal(value: Any) -> str:
+    """A Python string literal holding `value` as JSON (the script json.loads it)."""
+    return repr(json.dumps(value, sort_keys=False))
 
 
 def render(scenario: Scenario, seed: int | None = None, steps: int | None = None) -> dict[str, str]:
@@ -186,7 +140,7 @@ def render(scenario: Scenario, seed: int | None = None, steps: int | None = None
     limits = Limits()
     # The Robotarium runs rps 2.x, whose start-up phase must reach the starts.
     check_start(scenario, team.world, poses, limits, SAFETY_RADIUS, startup_spacing())
-    data = team_data(team, seed, steps)
+    carried = _carried(scenario, team)
     env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(TEMPLATES)),
         undefined=jinja2.StrictUndefined,
@@ -202,19 +156,23 @@ def render(scenario: Scenario, seed: int | None = None, steps: int | None = None
         "n_agents": team.world.n_agents,
         "team_line": team_line,
         "seconds": math.ceil(steps * limits.time_step),
-        "team": pprint.pformat(data, width=99, sort_dicts=False),
-        "world": pprint.pformat(world_info(team), width=99, sort_dicts=False),
+        "program": _literal(program_data(team)),
+        "world": _literal(world_info(team)),
+        "scenario": _literal(spec.name),
+        "measure": _literal({"role": spec.measure.role, "region": spec.measure.region}),
+        "modules": "{\n"
+        + "".join(f"    {m.name!r}: ({m.package!r}, {m.source!r}),\n" for m in carried)
+        + "}",
         "data_file": RUN_FILE,  # what the exported script writes: declare it as a data file
+        "data_file_literal": repr(RUN_FILE),
         "run_format": RUN_FORMAT,
         "startup_spacing": f"{startup_spacing():.2f}",
         "n_marks": team.measure_agents.stop - team.measure_agents.start,
-        "poses": pprint.pformat(poses.tolist(), width=99),  # repr: every bit of each float
+        "poses": _literal(poses.tolist()),  # JSON keeps every bit of each float
         "startup_seed": startup_seed(seed),
         "safety_radius": SAFETY_RADIUS,
         "barrier_gain": BARRIER_GAIN,
         "wheel_margin": WHEEL_MARGIN,
-        "controller_source": module_body(controller),
-        "drive_source": module_body(drive),
     }
     main, readme = EXPORT_FILES
     return {

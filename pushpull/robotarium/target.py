@@ -2,35 +2,24 @@
 
 from __future__ import annotations
 
-import contextlib
-import io
-from dataclasses import asdict
 from typing import Any
 
 import numpy as np
 
 from pushpull.errors import SpecError
-from pushpull.robotarium.drive import (
-    Driver,
-    Limits,
-    Rps,
-    draw_regions,
-    find_rps,
-    go_to,
-    make_robotarium,
-    startup_iterations,
+from pushpull.robotarium.drive import Limits, Rps, find_rps
+from pushpull.robotarium.robots import (
+    BARRIER_GAIN,
+    SAFETY_RADIUS,
+    WHEEL_MARGIN,
+    RobotariumRobots,
 )
 from pushpull.seeding import PLACEMENT, trial_rng
 from pushpull.sim import place
 from pushpull.spec import Scenario
+from pushpull.target import HardwareTarget
 from pushpull.world import World
 
-# m between centres the barrier keeps: the collision points of 1.x and 2.x (0.025 m ahead of
-# the centres, a collision within 0.135 m) stay apart whatever the headings from
-# 0.135 + 2 * 0.025 = 0.185 m; 0.015 m more for what one step of a unicycle can lose.
-SAFETY_RADIUS = 0.2
-BARRIER_GAIN = 100.0  # the library's default
-WHEEL_MARGIN = 0.98  # commands stay within 98% of each limit
 STARTUP = 2  # the random stream seeding the library's start-up phase (PLACEMENT 0, NOISE 1)
 
 
@@ -116,16 +105,15 @@ def check_start(
         raise SpecError(problems)
 
 
-class RobotariumTarget:
-    """One trial on the Robotarium (its simulator, or the testbed when run there).
+class RobotariumTarget(HardwareTarget):
+    """One trial on the Robotarium (its simulator, or the testbed when run there): the
+    hardware target over `RobotariumRobots`, which the exported script runs too.
 
-    `act` receives displacements per step (m), as every target does; it divides them by the
-    Robotarium's time step (0.033 s) to get velocities in m/s, then applies the barrier
-    certificate, the si-to-uni mapping and the wheel limits (see `pushpull.robotarium.drive`).
-    `sense` calls `get_poses()` once per `step()`; nothing here sleeps.
+    `act` receives displacements per step (m), as every target does; they become velocities
+    in m/s over the Robotarium's time step (0.033 s), then the barrier certificate, the
+    si-to-uni mapping and the wheel limits (`pushpull.robotarium.drive`). The library moves
+    robots only in `step()`, so no watchdog thread is needed: a stalled script moves nothing.
     """
-
-    batch = 1
 
     def __init__(
         self,
@@ -143,145 +131,46 @@ class RobotariumTarget:
         self.world = world
         self.seed = seed
         self.trial = trial
-        self.show = show
         self.rps = rps or find_rps()
-        self.safety_radius = safety_radius
-        self.barrier_gain = barrier_gain
-        self.margin = margin
-        self.robotarium = None
-        self.driver: Driver | None = None
-        self._poses: np.ndarray | None = None
-        self._fresh = False  # whether get_poses() may be called (a step() came after the last)
-        self.get_poses_calls = 0
-        self.step_calls = 0
-        self.to_start = 0  # iterations go_to took to bring the robots to their starts
-        self.startup_iterations = 0  # iterations the library's start-up phase took
-        self.startup_output: list[str] = []  # what the library printed while starting
+        poses = start_poses(scenario, world, seed, trial)
+        robots = RobotariumRobots(
+            self.rps,
+            poses,
+            world.bounds,
+            {k: {"center": r.center, "radius": r.radius} for k, r in world.regions.items()},
+            startup_seed(seed, trial),
+            show=show,
+            safety_radius=safety_radius,
+            barrier_gain=barrier_gain,
+            margin=margin,
+            on_limits=lambda limits: check_start(scenario, world, poses, limits, safety_radius),
+        )
+        super().__init__(robots)
+        self.robots = robots
+        self.poses = poses
 
     def reset(self) -> None:
-        poses = start_poses(self.scenario, self.world, self.seed, self.trial)
         library = f"rps {self.rps.version} ({self.rps.generation})"
         check_start(
             self.scenario,
             self.world,
-            poses,
+            self.poses,
             Limits(),
-            self.safety_radius,
+            self.robots.safety_radius,
             self.rps.startup,
             library,
         )
-        n = poses.shape[1]
-        printed = io.StringIO()
-        with contextlib.redirect_stdout(printed):
-            self.robotarium = make_robotarium(
-                self.rps,
-                seed=startup_seed(self.seed, self.trial),
-                number_of_robots=n,
-                show_figure=self.show,
-                sim_in_real_time=False,
-                initial_conditions=poses.copy(),
-            )
-        self.startup_output = [ln for ln in printed.getvalue().splitlines() if ln.strip()]
-        self.startup_iterations = startup_iterations(self.robotarium)
-        limits = Limits.of(self.robotarium, library)
-        check_start(self.scenario, self.world, poses, limits, self.safety_radius)
-        self.driver = Driver(
-            self.rps,
-            limits,
-            self.world.bounds,
-            safety_radius=self.safety_radius,
-            barrier_gain=self.barrier_gain,
-            margin=self.margin,
-        )
-        if self.show:
-            draw_regions(
-                self.robotarium,
-                {
-                    k: {"center": r.center, "radius": r.radius}
-                    for k, r in self.world.regions.items()
-                },
-            )
-        self.get_poses_calls = 1
-        self.step_calls = 0
-        x = np.array(self.robotarium.get_poses(), dtype=float)
-        # As the exported script does: where the library left the robots off their starts
-        # (2.x stops within a few cm of them), drive them there first.
-        self._poses, self.to_start = go_to(self.robotarium, self.driver, x, poses[:2])
-        self.get_poses_calls += self.to_start
-        self.step_calls += self.to_start
-        self._fresh = False
-
-    def sense(self) -> np.ndarray:
-        if self.robotarium is None or self.driver is None:
-            raise RuntimeError("RobotariumTarget.sense() before reset()")
-        if self._fresh:
-            self._poses = np.array(self.robotarium.get_poses(), dtype=float)
-            self.get_poses_calls += 1
-            self._fresh = False
-            self.driver.stats.check_poses(self._poses, self.driver.limits)
-        assert self._poses is not None
-        return self._poses[:2].T[None].copy()
-
-    def act(self, velocity: np.ndarray, active: np.ndarray) -> None:
-        if self._poses is None or self._fresh or self.driver is None:
-            raise RuntimeError("RobotariumTarget.act() needs a sense() since the last act()")
-        dxi = np.asarray(velocity, dtype=float)[0].T / self.driver.limits.time_step
-        if not bool(np.asarray(active)[0]):
-            dxi = np.zeros_like(dxi)
-        dxu = self.driver.command(dxi, self._poses)
-        n = dxu.shape[1]
-        self.robotarium.set_velocities(np.arange(n), dxu.copy())
-        self.robotarium.step()
-        self.step_calls += 1
-        self._fresh = True
+        super().reset()
 
     def report(self) -> dict[str, Any]:
-        """What the run did on the Robotarium: library, limits, commands, violations.
+        """What the run did on the Robotarium (see `RobotariumRobots.report`)."""
+        return self.robots.report()
 
-        Runs the library's own end-of-script check (`debug()` or `call_at_scripts_end()`),
-        keeping what it prints under `library_report`.
-        """
-        if self.robotarium is None or self.driver is None:
-            raise RuntimeError("RobotariumTarget.report() before a run")
-        out = io.StringIO()
-        with contextlib.redirect_stdout(out):
-            self.rps.finish(self.robotarium)
-        st, lim = self.driver.stats, self.driver.limits
-        return {
-            "library": {
-                "distribution": "robotarium-python-simulator",
-                "version": self.rps.version,
-                "generation": self.rps.generation,
-                "end_call": self.rps.finish_name,
-            },
-            "iterations": st.iterations,
-            "startup_iterations": self.startup_iterations,
-            "to_start": self.to_start,
-            "testbed_seconds": round((self.startup_iterations + st.iterations) * lim.time_step, 1),
-            "limits": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(lim).items()},
-            "barrier": {"safety_radius": self.safety_radius, "gain": self.barrier_gain},
-            "factories": st.used,
-            "commands": {
-                "max_linear": st.max_linear,
-                "max_angular": st.max_angular,
-                "max_wheel": st.max_wheel,
-            },
-            "violations": {
-                "boundary": st.boundary,
-                "collision": st.collision,
-                "actuator": st.actuator,
-                "barrier_failures": st.barrier_failures,
-            },
-            "closest_approach": _finite(st.closest),
-            "closest_to_wall": _finite(st.closest_wall),
-            "startup_output": self.startup_output,
-            "library_report": [ln for ln in out.getvalue().splitlines() if ln.strip()],
-        }
-
-
-def _finite(value: float) -> float | None:
-    """JSON has no infinity: None where nothing was measured (a single robot, no wall seen)."""
-    return value if np.isfinite(value) else None
+    def __getattr__(self, name: str) -> Any:
+        # The robots' counts and parts (get_poses_calls, step_calls, to_start, robotarium, ...).
+        if name == "robots":
+            raise AttributeError(name)
+        return getattr(self.robots, name)
 
 
 def _m(value: float | None) -> str:
@@ -311,3 +200,13 @@ def format_report(block: dict[str, Any]) -> str:
     ]
     lines += [f"rps says   {ln.strip()}" for ln in block["library_report"]]
     return "\n".join(lines)
+
+
+def robotarium_target(scenario, seed: int | None = None, trial: int = 0, show: bool = False):
+    """The compiled team of `scenario` and a RobotariumTarget for it (raises RpsMissing)."""
+    from pushpull.compile import compile_team
+
+    rps = find_rps()
+    team = compile_team(scenario)
+    seed = scenario.spec.seed if seed is None else seed
+    return team, RobotariumTarget(scenario, team.world, seed, trial=trial, show=show, rps=rps)

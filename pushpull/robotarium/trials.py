@@ -14,7 +14,8 @@ import statistics
 import sys
 import time
 
-from pushpull.robotarium import find_rps, robotarium_target
+from pushpull.robotarium import find_rps
+from pushpull.robotarium.target import robotarium_target
 from pushpull.runtime import Runtime
 from pushpull.spec import load_scenario
 
