@@ -13,6 +13,7 @@ import threading
 import time
 from typing import Any
 
+from pushpull.errors import PushpullError
 from pushpull.scene import Scene
 
 HOST = "127.0.0.1"
@@ -20,8 +21,10 @@ DEFAULT_PORT = 8765
 INSTALL = "pip install 'pushpull-robotics[foxglove]'  (or: pip install foxglove-sdk)"
 
 
-class LiveViewError(Exception):
+class LiveViewError(PushpullError):
     """The live view cannot be served; the message says why and what to do."""
+
+    exit_code = 2
 
 
 class FoxgloveMissing(LiveViewError):

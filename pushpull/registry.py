@@ -24,7 +24,7 @@ from pydantic import BaseModel
 
 from pushpull import DISTRIBUTION
 from pushpull.entrypoints import EntryPoint, entry_points
-from pushpull.errors import did_you_mean
+from pushpull.errors import PushpullError, did_you_mean
 
 if TYPE_CHECKING:
     import importlib.metadata as md
@@ -70,16 +70,22 @@ class PluginProblem:
         ).replace("  ", " ")
 
 
-class InvalidPlugin(ValueError):
+class InvalidPlugin(PushpullError, ValueError):
     """An object offered to the registry does not fulfil the behaviour or trigger contract."""
 
+    exit_code = 2
 
-class NameClash(ValueError):
+
+class NameClash(PushpullError, ValueError):
     """Two providers offer the same behaviour or trigger name."""
 
+    exit_code = 2
 
-class UnknownName(KeyError):
+
+class UnknownName(PushpullError, KeyError):
     """No usable entry of that name; `message` says why and how to fix it."""
+
+    exit_code = 2
 
     @property
     def message(self) -> str:

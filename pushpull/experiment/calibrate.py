@@ -36,7 +36,13 @@ import yaml
 from pushpull.experiment.analysis import analyse, read_run
 from pushpull.experiment.published import published
 from pushpull.experiment.runner import make_plan, run
-from pushpull.experiment.spec import Experiment, OpenParameter, admits, load_experiment
+from pushpull.experiment.spec import (
+    CalibrationSpec,
+    Experiment,
+    OpenParameter,
+    admits,
+    load_experiment,
+)
 from pushpull.experiment.store import StoreError
 from pushpull.experiment.verdict import Verdict, verdict
 from pushpull.output import write_atomic
@@ -99,6 +105,20 @@ def default_optimizer() -> str:
 Levels = dict[str, list[str]]  # factor -> the labels of the levels kept
 
 
+def _calibration(exp: Experiment) -> CalibrationSpec:
+    """The experiment's calibration section (`calibrate` refuses an experiment without one)."""
+    cal = exp.spec.calibration
+    assert cal is not None, "the experiment declares no open parameters"
+    return cal
+
+
+def _range(prm: OpenParameter) -> tuple[float, float]:
+    """[low, high] of a parameter without choices (the experiment file gives it a range)."""
+    assert prm.range is not None, f"open parameter '{prm.name}' has neither range nor choices"
+    low, high = prm.range
+    return low, high
+
+
 def candidate_yaml(
     exp: Experiment,
     params: Params,
@@ -120,7 +140,7 @@ def candidate_yaml(
     scenario = (exp.file.parent / exp.spec.scenario).resolve()
     data["scenario"] = Path(os.path.relpath(scenario, folder.resolve())).as_posix()
     settings = dict(data.get("set") or {})
-    for prm in exp.spec.calibration.parameters:
+    for prm in _calibration(exp).parameters:
         for path in prm.paths:
             if prm.name in params:
                 settings[path] = params[prm.name]
@@ -154,8 +174,9 @@ def check_candidates(exp: Experiment) -> None:
 
     problems = []
     with tempfile.TemporaryDirectory(prefix="pushpull-calibrate-") as tmp:
-        for i, prm in enumerate(exp.spec.calibration.parameters):
-            values = prm.range if prm.range is not None else prm.choices
+        for i, prm in enumerate(_calibration(exp).parameters):
+            values: list[Any] | None = prm.range if prm.range is not None else prm.choices
+            assert values is not None  # an open parameter has a range or choices
             for j, v in enumerate(values):
                 value = _value(prm, v)
                 f = Path(tmp) / f"check-{i}-{j}.yaml"
@@ -188,7 +209,7 @@ def _manifest(
     fixed: Params,
     levels: Levels | None,
 ):
-    cal = exp.spec.calibration
+    cal = _calibration(exp)
     return {
         "levels": levels,
         "experiment": str(exp.file.resolve()),
@@ -339,20 +360,23 @@ def _search_optuna(
     """Optuna's TPE sampler (multivariate), told every evaluation already made."""
     import optuna
     from optuna.distributions import (
+        BaseDistribution,
         CategoricalDistribution,
         FloatDistribution,
         IntDistribution,
     )
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    dists = {}
+    dists: dict[str, BaseDistribution] = {}
     for p in params:
         if p.choices is not None:
             dists[p.name] = CategoricalDistribution(p.choices)
         elif p.integer:
-            dists[p.name] = IntDistribution(int(p.range[0]), int(p.range[1]), log=p.log)
+            low, high = _range(p)
+            dists[p.name] = IntDistribution(int(low), int(high), log=p.log)
         else:
-            dists[p.name] = FloatDistribution(p.range[0], p.range[1], log=p.log)
+            low, high = _range(p)
+            dists[p.name] = FloatDistribution(low, high, log=p.log)
     sampler = optuna.samplers.TPESampler(seed=seed + len(known), multivariate=True)
     study = optuna.create_study(direction="minimize", sampler=sampler)
     for values, x2 in known:
@@ -379,16 +403,18 @@ def _search_de(
     """
     from scipy.optimize import differential_evolution
 
-    bounds, integrality = [], []
+    bounds: list[tuple[float, float]] = []
+    integrality: list[bool] = []
     for p in params:
         if p.choices is not None:
             bounds.append((0, len(p.choices) - 1))
             integrality.append(True)
         elif p.log:
-            bounds.append((math.log(p.range[0]), math.log(p.range[1])))
+            low, high = _range(p)
+            bounds.append((math.log(low), math.log(high)))
             integrality.append(False)
         else:
-            bounds.append(tuple(p.range))
+            bounds.append(_range(p))
             integrality.append(p.integer)
     seen = {json.dumps(values, sort_keys=True): x2 for values, x2 in known}
 
@@ -413,18 +439,24 @@ def _search_de(
         seen[key] = evaluate(cand)
         return seen[key]
 
+    def start_x(p: OpenParameter) -> float:
+        """The parameter's start as a coordinate of the search."""
+        start = p.start
+        assert start is not None
+        if p.choices is not None:
+            return p.choices.index(start)
+        assert isinstance(start, (int, float))  # a value in the range (the file is checked)
+        return math.log(start) if p.log else start
+
     x0 = None
     if all(p.start is not None for p in params):
-        x0 = [
-            p.choices.index(p.start)
-            if p.choices is not None
-            else (math.log(p.start) if p.log else p.start)
-            for p in params
-        ]
+        x0 = [start_x(p) for p in params]
     with contextlib.suppress(_Budget):
         differential_evolution(
             f,
-            bounds,
+            # (min, max) per parameter, as scipy documents; scipy-stubs before 1.18 type only
+            # (mins, maxes) or Bounds (scipy/scipy-stubs#2172)
+            bounds,  # type: ignore[arg-type]
             integrality=integrality,
             popsize=3,  # x the number of parameters, per generation
             maxiter=10_000,  # done() ends the search first
@@ -598,7 +630,7 @@ def _fixed_value(prm: OpenParameter, text: Any) -> Any:
     except ValueError:
         raise CalibrationError(f"--fix {prm.name}={text}: not a number") from None
     if not admits(prm, value):
-        low, high = prm.range
+        low, high = _range(prm)
         raise CalibrationError(f"--fix {prm.name}={text}: outside its range [{low:g}, {high:g}]")
     return value
 

@@ -23,7 +23,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from pushpull.errors import clip
+from pushpull.errors import PushpullError, clip
 from pushpull.experiment.runner import ConditionFailed, Plan, run_condition
 from pushpull.experiment.spec import Experiment, load_experiment
 from pushpull.reading import read_text
@@ -36,8 +36,10 @@ RETRIES = 3
 Bundle = tuple[str, tuple[tuple[str, str], ...]]  # (experiment path, ((path, text), ...))
 
 
-class ClusterError(Exception):
+class ClusterError(PushpullError):
     """The cluster cannot be used (no Dask installed, no scheduler at the address)."""
+
+    exit_code = 2
 
 
 def bundle(plan: Plan) -> Bundle:

@@ -27,7 +27,7 @@ from typing import Any, TextIO
 from pushpull import DISTRIBUTION, admission
 from pushpull.admission import HEADROOM, ROW, Estimate, admit, estimate_run
 from pushpull.compile import compile_team, obstacles_of
-from pushpull.errors import SpecError
+from pushpull.errors import PushpullError, SpecError
 from pushpull.experiment.batching import Batch, batch_key, plan_batches
 from pushpull.experiment.grid import Condition
 from pushpull.experiment.overrides import fingerprint
@@ -46,8 +46,10 @@ from pushpull.sim import Simulator
 from pushpull.spec import ScenarioSpec
 
 
-class ConditionFailed(Exception):
+class ConditionFailed(PushpullError):
     """A condition could not be run (its files changed and broke, or a behaviour failed)."""
+
+    exit_code = 1
 
 
 @dataclass

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from pushpull.errors import SpecError, clip
+from pushpull.errors import PushpullError, SpecError, clip
 from pushpull.output import write_atomic
 from pushpull.reading import DATA_LIMIT, DOCUMENT_LIMIT, load_json, read_bytes
 
@@ -39,8 +39,10 @@ FORMAT = 1
 IDENTITY = ("format", "experiment", "seed", "trials", "steps", "columns", "conditions", "inputs")
 
 
-class StoreError(Exception):
+class StoreError(PushpullError):
     """A results folder that cannot be used for this run; the message says why and what to do."""
+
+    exit_code = 2
 
 
 def _differences(old: dict[str, Any], new: dict[str, Any]) -> list[str]:

@@ -1,8 +1,9 @@
 """Driving Robotarium robots from single-integrator velocities, with either generation of `rps`.
 
-This module needs only the standard library, numpy and (when a robot is driven) `rps`: it is
-copied whole into the scripts `pushpull robotarium export` writes, so that the Robotarium runs
-exactly the code pushpull's `robotarium` target runs.
+This module needs only the standard library, numpy, pushpull.errors (itself the standard
+library only) and (when a robot is driven) `rps`: the scripts `pushpull robotarium export`
+writes carry it (pushpull/bundle.py), so that the Robotarium runs exactly the code pushpull's
+`robotarium` target runs.
 
 The pipeline of one step, for velocities `dxi` [2, N] in m/s and poses `x` [3, N]:
 1. the library's single-integrator barrier certificate with the arena's boundary keeps the
@@ -28,6 +29,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pushpull.errors import PushpullError
+
 DISTRIBUTION = "robotarium-python-simulator"
 INSTALL = (
     "pip install 'pushpull-robotics[robotarium]'  (or: pip install robotarium-python-simulator)"
@@ -35,19 +38,7 @@ INSTALL = (
 INSTALL_CURRENT = "pip install git+https://github.com/robotarium/robotarium_python_simulator"
 
 
-def _root() -> tuple[type, ...]:
-    """pushpull's exception root, as a base for RpsMissing: none in a copy of this module.
-
-    An exported script embeds this module, where pushpull is not installed; there the name
-    is not `pushpull.robotarium.drive` and nothing is imported. pushpull.errors needs only
-    the standard library.
-    """
-    if __name__ != "pushpull.robotarium.drive":
-        return ()
-    return (importlib.import_module("pushpull.errors").PushpullError,)
-
-
-class RpsMissing(*_root(), ImportError):  # type: ignore[misc]  # a base known at import
+class RpsMissing(PushpullError, ImportError):
     """The Robotarium's Python library is not installed, or is not a generation we know."""
 
     exit_code = 2
