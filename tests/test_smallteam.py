@@ -6,21 +6,23 @@ from __future__ import annotations
 import hashlib
 import json
 import textwrap
+from dataclasses import dataclass
 
 import numpy as np
 import pytest
 
 from pushpull import smallteam
 from pushpull.behaviors import BUILTIN_BEHAVIORS, Repel
-from pushpull.behaviors.base import has_kernel
+from pushpull.behaviors.base import Behavior, has_kernel
 from pushpull.cli import main
 from pushpull.compile import compile_team
 from pushpull.experiment.spec import load_experiment
+from pushpull.parameters import param
 from pushpull.reference import REFERENCE_ENV
 from pushpull.runtime import Runtime
 from pushpull.sim import Simulator
 from pushpull.spec import load_scenario
-from pushpull.testing import check_behavior, check_trigger
+from pushpull.testing import ConformanceError, check_behavior, check_trigger
 from pushpull.triggers import BUILTIN_TRIGGERS
 
 FIELDS = (
@@ -215,13 +217,65 @@ def test_a_subclass_is_computed_by_its_own_code(root):
     assert results[0].trace_pos.tobytes() == results[1].trace_pos.tobytes()
 
 
-def test_a_plugin_behaviour_with_a_kernel_takes_it_with_the_same_numbers(root):
-    from pushpull_herding import Cohesion
+@dataclass(frozen=True, kw_only=True)
+class _WallsParams:
+    sphere: float = param(gt=0, description="distance from a wall within which it repels (m)")
 
-    assert has_kernel(Cohesion)
-    scenario = load_scenario(root / "behaviors/pushpull-herding/scenarios/herding.yaml")
-    scenario.spec.team["mark"].count = 4
-    _same(scenario, steps=150, expect_small=True)
+
+class _Walls(Behavior[_WallsParams]):
+    """docs/plugins.md's AvoidWalls with its kernel: a plugin's class like any other."""
+
+    name = "AvoidWalls"
+    Params = _WallsParams
+
+    def __call__(self, p):
+        xmin, ymin, xmax, ymax = self.world.bounds
+        r = self.params.sphere
+        pos = p.pos[:, self.agents]
+
+        def push(d):
+            return np.clip((r - d) / r, 0.0, None)
+
+        x = push(pos[..., 0] - xmin) - push(xmax - pos[..., 0])
+        y = push(pos[..., 1] - ymin) - push(ymax - pos[..., 1])
+        return np.stack([x, y], axis=-1)
+
+    def kernel(self, s):
+        xmin, ymin, xmax, ymax = self.world.bounds
+        r = self.params.sphere
+        out = []
+        for i in range(self.agents.start, self.agents.stop):
+            x = max((r - (s.x[i] - xmin)) / r, 0.0) - max((r - (xmax - s.x[i])) / r, 0.0)
+            y = max((r - (s.y[i] - ymin)) / r, 0.0) - max((r - (ymax - s.y[i])) / r, 0.0)
+            out.append((x, y))
+        return out
+
+
+def test_a_plugin_class_with_a_kernel_is_checked_and_taken_with_the_same_numbers(root):
+    report = check_behavior(_Walls, {"sphere": 30.0})
+    assert any(c.startswith("kernel equal") for c in report.checks)
+    scenario = load_scenario(root / "scenarios" / "default.yaml")
+
+    def walls(b):
+        return _Walls(_WallsParams(sphere=30.0), b.world, b.agents) if type(b) is Repel else b
+
+    results = []
+    for small in (True, False):
+        team = _team_with(scenario, walls)
+        rt = Runtime(team, Simulator(scenario.spec, team.world, 5, [0]), 5, [0], small=small)
+        assert rt.path == ("scalar" if small else "numpy")
+        results.append(rt.run(200, record=True, vectors=[0]))
+    assert results[0].trace_terms.tobytes() == results[1].trace_terms.tobytes()
+    assert results[0].trace_pos.tobytes() == results[1].trace_pos.tobytes()
+
+
+def test_a_kernel_that_differs_from_its_call_fails_the_check():
+    class Off(_Walls):
+        def kernel(self, s):
+            return [(x + 1e-12, y) for x, y in super().kernel(s)]
+
+    with pytest.raises(ConformanceError, match="the kernel differs at agent"):
+        check_behavior(Off, {"sphere": 30.0})
 
 
 def _digest(folder) -> dict:
