@@ -33,6 +33,7 @@ from typing import Any, TextIO
 
 import yaml
 
+from pushpull.errors import PushpullError
 from pushpull.experiment.analysis import analyse, read_run
 from pushpull.experiment.published import published
 from pushpull.experiment.runner import make_plan, run
@@ -57,8 +58,10 @@ WORST = 1e9
 Params = dict[str, Any]
 
 
-class CalibrationError(Exception):
+class CalibrationError(PushpullError):
     """The calibration cannot go on as asked; the message says why and what to do."""
+
+    exit_code = 2
 
 
 @dataclass
