@@ -18,6 +18,7 @@ from pathlib import Path
 
 from pushpull.errors import Problem, SpecError
 from pushpull.neighbors import choose
+from pushpull.parameters import as_dict
 from pushpull.reading import size_text
 
 #: Bytes per robot per trial of a step's working arrays: positions, velocities, states,
@@ -100,7 +101,7 @@ def _reach(scenario) -> float:
     for mission in scenario.missions.values():
         for asm in mission.assemblages.values():
             for term in asm.terms:
-                for name, value in term.params:
+                for name, value in as_dict(term.params).items():
                     if name in REACH and isinstance(value, int | float):
                         far = max(far, float(value))
     return min(far, diagonal) if far > 0 else diagonal
