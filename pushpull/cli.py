@@ -16,7 +16,7 @@ from pushpull.cliargs import (
     robot_list,
     whole_number,
 )
-from pushpull.errors import SpecError
+from pushpull.errors import PushpullError, SpecError, UsageError
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -75,11 +75,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         Path(args.mission), Path(args.scenario) if args.scenario else None
     )
     if args.show and args.target != "robotarium":
-        print(
-            "pushpull: error: --show shows the Robotarium's figure: add --target robotarium",
-            file=sys.stderr,
-        )
-        return 2
+        raise UsageError("--show shows the Robotarium's figure: add --target robotarium")
     from pushpull.animate import check_options
     from pushpull.progress import Progress
 
@@ -96,19 +92,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         try:
             Path(args.out).mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            print(
-                f"pushpull: error: cannot create --out {args.out}: {exc.strerror}", file=sys.stderr
-            )
-            return 2
+            raise UsageError(f"cannot create --out {args.out}: {exc.strerror}") from exc
     team = target = None
     if args.target == "robotarium":
-        from pushpull.robotarium import RpsMissing, robotarium_target
+        from pushpull.robotarium.target import robotarium_target
 
-        try:
-            team, target = robotarium_target(scenario, seed=args.seed, show=args.show)
-        except RpsMissing as exc:
-            print(f"pushpull: error: {exc}", file=sys.stderr)
-            return 2
+        team, target = robotarium_target(scenario, seed=args.seed, show=args.show)
     record = args.out is not None or args.animate is not None or args.record is not None
     kept = (
         args.out is not None
@@ -117,19 +106,13 @@ def cmd_run(args: argparse.Namespace) -> int:
         or args.foxglove
     )
     vectors = _vectors_to_record(args, scenario, kept)
-    if vectors is False:
-        return 2
     live = None
     if args.foxglove:
         from pushpull.compile import compile_team
-        from pushpull.live import LiveViewError, start_live_view
+        from pushpull.live import start_live_view
 
         team = team or compile_team(scenario)
-        try:
-            live = start_live_view(team, vectors, args)
-        except LiveViewError as exc:
-            print(f"pushpull: error: {exc}", file=sys.stderr)
-            return 2
+        live = start_live_view(team, vectors, args)
     limit = args.steps or scenario.spec.steps
     try:
         with Progress(limit, label="running", detail="1 trial", quiet=args.quiet) as progress:
@@ -185,7 +168,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def _vectors_to_record(args: argparse.Namespace, scenario, record: bool):
-    """The robots whose vectors `mission run` records: None for none, False after an error.
+    """The robots whose vectors `mission run` records: None for none (UsageError for a bad choice).
 
     `record`: whether anything keeps them (the run folder, or a replay page).
     """
@@ -193,12 +176,10 @@ def _vectors_to_record(args: argparse.Namespace, scenario, record: bool):
 
     n = sum(rs.count for rs in scenario.spec.team.values())
     if args.vectors is not None and not record:
-        print(
-            "pushpull: error: --vectors records into the run's files or its replay page: add "
-            "--out DIR or --animate FILE.html (or --record FILE.mcap, or --foxglove)",
-            file=sys.stderr,
+        raise UsageError(
+            "--vectors records into the run's files or its replay page: add "
+            "--out DIR or --animate FILE.html (or --record FILE.mcap, or --foxglove)"
         )
-        return False
     if not record:
         return None
     if args.vectors is None and n > DEFAULT_ROBOTS:
@@ -213,8 +194,7 @@ def _vectors_to_record(args: argparse.Namespace, scenario, record: bool):
     try:
         check_robots(robots, n)
     except ValueError as exc:
-        print(f"pushpull: error: {exc}", file=sys.stderr)
-        return False
+        raise UsageError(str(exc)) from None
     return robots or None
 
 
@@ -226,8 +206,7 @@ def cmd_trace_plot(args: argparse.Namespace) -> int:
     check_figure_path(args.output)
     check_new_files([args.output], args.force, "--output")
     if args.steps is not None and args.vectors is None:
-        print("pushpull: error: --steps chooses the steps of --vectors ROBOT", file=sys.stderr)
-        return 2
+        raise UsageError("--steps chooses the steps of --vectors ROBOT")
     style = load_style(args.style)
     trace = Trace.load(args.trace)
     if args.vectors is not None:
@@ -477,6 +456,21 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+def print_error(exc: PushpullError) -> int:
+    """Print `exc` on stderr, the one place a command's error is printed; its exit code.
+
+    A SpecError prints its problems, one a line (`FILE:LINE:COL: error: ...`); any other
+    error one `pushpull: error: MESSAGE`.
+    """
+    if isinstance(exc, SpecError):
+        print_problems(exc)
+    else:
+        # A KeyError's str() is the repr of its message: print the message itself.
+        message = exc.args[0] if isinstance(exc, KeyError) and len(exc.args) == 1 else exc
+        print(f"pushpull: error: {message}", file=sys.stderr)
+    return exc.exit_code
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     command = next((a for a in argv if not a.startswith("-")), "")
@@ -487,9 +481,8 @@ def main(argv: list[str] | None = None) -> int:
 
             warn_problems()
         return args.func(args)
-    except SpecError as exc:
-        print_problems(exc)
-        return 2
+    except PushpullError as exc:
+        return print_error(exc)
     except KeyboardInterrupt:
         print("pushpull: interrupted", file=sys.stderr)
         return 130

@@ -9,7 +9,8 @@ import typing
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from pushpull.errors import did_you_mean
+from pushpull.errors import UsageError, did_you_mean
+from pushpull.parammodels import params_model
 
 # The parser (add_commands) is built for every command, `--help` included: pydantic and the
 # registry are imported by the commands that use them.
@@ -149,8 +150,7 @@ def cmd_show(args: argparse.Namespace) -> int:
     found = [t[args.name] for t in (registry.behaviors, registry.triggers) if args.name in t]
     found = [e for e in found if e.kind in kinds]
     if not found:
-        print(f"pushpull: error: {_missing(registry, args.name, kinds)}", file=sys.stderr)
-        return 2
+        raise UsageError(_missing(registry, args.name, kinds))
     for i, e in enumerate(found):
         if i:
             print()
@@ -185,7 +185,7 @@ def _show_text(e: Entry) -> str:
     formula = getattr(e.obj, "formula", "")
     if formula:
         lines += ["", f"  formula: {formula}"]
-    params = describe_params(e.obj.Params)
+    params = describe_params(params_model(e.obj.Params))
     lines += ["", "  parameters:" if params else "  parameters: none"]
     if params:
         rows = [("name", "type", "default", "constraints")]

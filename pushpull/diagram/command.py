@@ -8,6 +8,7 @@ from pathlib import Path
 
 from pushpull.cliargs import add_force
 from pushpull.diagram.options import DIRECTIONS, FORMATS, LAYOUTS, SHAPES, Options, format_of
+from pushpull.errors import UsageError
 
 
 def add_arguments(p: argparse.ArgumentParser, kind: str) -> None:
@@ -64,7 +65,8 @@ def add_arguments(p: argparse.ArgumentParser, kind: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Draw the mission or scenario named by `args`; SpecError propagates (exit 2 in the CLI)."""
+    """Draw the mission or scenario named by `args`; a SpecError or UsageError propagates (exit
+    2 in the CLI)."""
     from pushpull.diagram.api import write_diagram
     from pushpull.diagram.graph import mission_graph, team_graph
     from pushpull.output import check_new_files
@@ -74,16 +76,16 @@ def run(args: argparse.Namespace) -> int:
     try:
         format_of(out)
     except ValueError as exc:
-        return _fail(str(exc))
+        raise UsageError(str(exc)) from None
     if not 4.0 <= args.font_size <= 72.0:
-        return _fail(f"--font-size must be between 4 and 72 pt (got {args.font_size:g})")
+        raise UsageError(f"--font-size must be between 4 and 72 pt (got {args.font_size:g})")
     if not 30 <= args.dpi <= 2400:
-        return _fail(f"--dpi must be between 30 and 2400 (got {args.dpi})")
+        raise UsageError(f"--dpi must be between 30 and 2400 (got {args.dpi})")
     problem = _font_problem(args.font)
     if problem:
-        return _fail(problem)
+        raise UsageError(problem)
     if args.style and not args.colors:
-        return _fail("--style sets the colours of --colors: add --colors")
+        raise UsageError("--style sets the colours of --colors: add --colors")
     check_new_files([out], args.force, "--out")
     from pushpull.style import load_style
 
@@ -145,8 +147,3 @@ def _font_problem(name: str) -> str | None:
 
 def _states(n: int) -> str:
     return f"{n} state" if n == 1 else f"{n} states"
-
-
-def _fail(message: str) -> int:
-    print(f"pushpull: error: {message}", file=sys.stderr)
-    return 2

@@ -54,8 +54,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from pushpull.experiment.cluster import ENV, ClusterError
-    from pushpull.experiment.runner import ConditionFailed, make_plan, run, warm_up
+    from pushpull.experiment.cluster import ENV
+    from pushpull.experiment.runner import make_plan, run, warm_up
     from pushpull.experiment.spec import load_experiment
     from pushpull.experiment.store import StoreError, read_rows
 
@@ -73,14 +73,9 @@ def _run(args: argparse.Namespace) -> int:
             f"seed {plan.seed}, step limit {steps}",
             file=sys.stderr,
         )
+    # A StoreError or ClusterError (exit 2), or ConditionFailed (exit 1), is printed by main.
     try:
         outcome = run(plan, out, workers=args.workers, quiet=args.quiet, scheduler=scheduler)
-    except (StoreError, ClusterError) as exc:
-        print(f"pushpull: error: {exc}", file=sys.stderr)
-        return 2
-    except ConditionFailed as exc:
-        print(f"pushpull: error: {exc}", file=sys.stderr)
-        return 1
     except KeyboardInterrupt:
         try:
             saved = len(read_rows(out))
@@ -131,15 +126,10 @@ def _verdict_line(v) -> str:
 
 def cmd_report(args: argparse.Namespace) -> int:
     from pushpull.experiment.report import write_report
-    from pushpull.experiment.store import StoreError
     from pushpull.output import check_new_files
 
     check_new_files([Path(args.output) / "report.md"], args.force, "--output")
-    try:
-        outcome = write_report([Path(f) for f in args.folders], Path(args.output))
-    except StoreError as exc:
-        print(f"pushpull: error: {exc}", file=sys.stderr)
-        return 2
+    outcome = write_report([Path(f) for f in args.folders], Path(args.output))
     met = sum(c.met is True for c in outcome.checks)
     missed = sum(c.met is False for c in outcome.checks)
     unchecked = sum(c.met is None for c in outcome.checks)
@@ -167,13 +157,13 @@ def _fixed(text: str) -> tuple[str, str]:
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
-    from pushpull.experiment.calibrate import CalibrationError, calibrate
-    from pushpull.experiment.cluster import ENV, ClusterError
-    from pushpull.experiment.runner import ConditionFailed
-    from pushpull.experiment.store import StoreError
+    from pushpull.experiment.calibrate import calibrate
+    from pushpull.experiment.cluster import ENV
 
     scheduler = args.scheduler or os.environ.get(ENV) or None
     with _sigterm_as_ctrl_c():
+        # A CalibrationError, StoreError or ClusterError (exit 2), or ConditionFailed (exit 1),
+        # is printed by main.
         try:
             outcome = calibrate(
                 args.experiment,
@@ -187,12 +177,6 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
                 scheduler=scheduler,
                 stream=None if args.quiet else sys.stderr,
             )
-        except (CalibrationError, StoreError, ClusterError) as exc:
-            print(f"pushpull: error: {exc}", file=sys.stderr)
-            return 2
-        except ConditionFailed as exc:
-            print(f"pushpull: error: {exc}", file=sys.stderr)
-            return 1
         except KeyboardInterrupt:
             print(
                 "pushpull: interrupted: the evaluations made are in "
