@@ -25,6 +25,7 @@ from pydantic import BaseModel
 from pushpull import DISTRIBUTION
 from pushpull.entrypoints import EntryPoint, entry_points
 from pushpull.errors import PushpullError, did_you_mean
+from pushpull.parameters import is_declaration
 
 if TYPE_CHECKING:
     import importlib.metadata as md
@@ -117,9 +118,13 @@ def contract_problems(kind: str, obj: Any) -> list[str]:
     elif kind == "trigger" and name in COMBINATOR_NAMES:
         out.append(f"the name '{name}' is reserved for combining triggers")
     params = getattr(obj, "Params", None)
-    if not (isinstance(params, type) and issubclass(params, BaseModel)):
-        out.append(f"`Params` of {obj.__qualname__} must be a pydantic BaseModel subclass")
-    elif params.model_config.get("extra") != "forbid":
+    legacy = isinstance(params, type) and issubclass(params, BaseModel)
+    if not (legacy or is_declaration(params)):
+        out.append(
+            f"`Params` of {obj.__qualname__} must be a dataclass of pushpull.parameters.param "
+            "fields (see docs/plugins.md)"
+        )
+    elif legacy and params.model_config.get("extra") != "forbid":
         out.append(
             f"`Params` of {obj.__qualname__} must set model_config = ConfigDict(extra='forbid') "
             "so that a misspelt parameter is an error"
