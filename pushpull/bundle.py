@@ -15,6 +15,8 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from pushpull.errors import PushpullError
+
 
 @dataclass(frozen=True)
 class Module:
@@ -25,7 +27,7 @@ class Module:
     source: str
 
 
-class Unbundlable(Exception):
+class Unbundlable(PushpullError):
     """A module to carry imports something the target does not provide."""
 
     def __init__(self, module: str, imported: str):

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pushpull.behaviors.base import Behavior
+from pushpull.errors import PushpullError
 from pushpull.neighbors import choose
 from pushpull.reference import reference_forced
 from pushpull.seeding import NOISE, ORDER, TRIGGERS, trial_rng, trial_seeds
@@ -31,8 +32,10 @@ def _identity(beh: Behavior) -> tuple:
     return (type(beh), a.start, a.stop, a.step, repr(beh.params))
 
 
-class BehaviorFailure(RuntimeError):
+class BehaviorFailure(PushpullError, RuntimeError):
     """A behaviour returned NaN or infinite values, or the wrong shape."""
+
+    exit_code = 1
 
 
 def to_velocity(vector: np.ndarray, motion: Motion) -> np.ndarray:

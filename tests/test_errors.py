@@ -16,13 +16,8 @@ from pushpull.errors import PushpullError, SpecError, UsageError
 from pushpull.experiment.runner import ConditionFailed
 from pushpull.registry import UnknownName
 
-#: Public errors not yet derived from PushpullError, by "module.Class". The modules they live
-#: in are being rewritten; remove each entry once its class derives from the root.
-NOT_YET_ROOTED = {
-    "pushpull.runtime.BehaviorFailure",  # pushpull/runtime.py
-    "pushpull.behaviors.base.BindError",  # pushpull/behaviors/base.py
-    "pushpull.bundle.Unbundlable",  # pushpull/bundle.py (export.py turns it into a SpecError)
-}
+#: Public errors not yet derived from PushpullError, by "module.Class" (none).
+NOT_YET_ROOTED: set[str] = set()
 
 
 def _modules() -> list[types.ModuleType]:

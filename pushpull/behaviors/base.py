@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Generic, TypeVar
 
 import numpy as np
 
-from pushpull.errors import did_you_mean
+from pushpull.errors import PushpullError, did_you_mean
 from pushpull.parameters import NoParams
 
 if TYPE_CHECKING:  # annotations only: validation need not import the world
@@ -16,7 +16,7 @@ if TYPE_CHECKING:  # annotations only: validation need not import the world
 EPS = 1e-9
 
 
-class BindError(Exception):
+class BindError(PushpullError):
     """A parameter names something the scenario lacks (a role, a region, an attribute)."""
 
     def __init__(self, field: str, message: str):
