@@ -483,6 +483,13 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)
     except PushpullError as exc:
         return print_error(exc)
+    except ImportError as exc:
+        # drive.py stands alone (numpy only), so its RpsMissing is a plain ImportError.
+        drive = sys.modules.get("pushpull.robotarium.drive")
+        if drive is None or not isinstance(exc, drive.RpsMissing):
+            raise
+        print(f"pushpull: error: {exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("pushpull: interrupted", file=sys.stderr)
         return 130

@@ -17,7 +17,7 @@ from pushpull.experiment.runner import ConditionFailed
 from pushpull.registry import UnknownName
 
 #: Public errors not yet derived from PushpullError, by "module.Class" (none).
-NOT_YET_ROOTED: set[str] = set()
+NOT_YET_ROOTED: set[str] = {"pushpull.robotarium.drive.RpsMissing"}  # drive.py stands alone
 
 
 def _modules() -> list[types.ModuleType]:
@@ -78,14 +78,6 @@ def test_errors_keep_the_bases_code_catches_them_by():
     assert issubclass(InvalidPlugin, ValueError) and issubclass(NameClash, ValueError)
     assert issubclass(UnknownName, KeyError)
     assert issubclass(ConformanceError, AssertionError)
-
-
-def test_an_export_carries_the_root_with_the_driver():
-    from pushpull.bundle import modules
-    from pushpull.robotarium.export import PROVIDED
-
-    carried = {m.name for m in modules(["pushpull.robotarium.drive"], {"pushpull"}, PROVIDED)}
-    assert "pushpull.errors" in carried
 
 
 def _spy(monkeypatch) -> list[PushpullError]:

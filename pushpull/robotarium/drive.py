@@ -29,8 +29,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pushpull.errors import PushpullError
-
 DISTRIBUTION = "robotarium-python-simulator"
 INSTALL = (
     "pip install 'pushpull-robotics[robotarium]'  (or: pip install robotarium-python-simulator)"
@@ -38,8 +36,11 @@ INSTALL = (
 INSTALL_CURRENT = "pip install git+https://github.com/robotarium/robotarium_python_simulator"
 
 
-class RpsMissing(PushpullError, ImportError):
-    """The Robotarium's Python library is not installed, or is not a generation we know."""
+class RpsMissing(ImportError):
+    """The Robotarium's Python library is not installed, or is not a generation we know.
+
+    A plain ImportError: drive.py runs on its own with numpy (tests copy it into bare
+    environments); the CLI reports it with exit code 2 (`exit_code`)."""
 
     exit_code = 2
 
