@@ -149,8 +149,3 @@ def sight_of(world: World) -> tuple[list, list]:
         slots.append((cx, cy, r * r, r))
     n = world.n_agents
     return slots, [[i != j for j in range(n)] for i in range(n)]
-
-
-def indices(sel: slice | np.ndarray, n: int) -> list[int]:
-    """The agent indices a slice or index array selects, as a list."""
-    return np.arange(n)[sel].tolist()

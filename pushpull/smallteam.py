@@ -23,9 +23,9 @@ import math
 
 import numpy as np
 
-from pushpull.behaviors.base import Behavior, has_kernel, noise_directions
-from pushpull.scalarpercepts import ScalarPercepts, indices, sight_of
-from pushpull.triggers import Trigger, holds
+from pushpull.behaviors.base import Behavior, area_xy, has_kernel, indices, noise_directions
+from pushpull.scalarpercepts import ScalarPercepts, sight_of
+from pushpull.triggers import Trigger, holds, inside_xy
 from pushpull.world import World
 
 #: The most robots a trial may have for this path: from about 30 on, pair-by-pair Python costs
@@ -88,8 +88,7 @@ class SmallTeam:
         self._cache: dict[tuple, list] = {}
         self._sight = sight_of(self.team.world)
         meas, region = self.team.measure_agents, self.team.measure_region
-        c0, c1 = region.center.tolist()
-        self._measured = indices(meas, self.n), (c0, c1, region.radius**2)
+        self._measured = indices(meas, self.n), area_xy(region)
         self._block = self._fresh = None
 
     def _directions(self, step: int):
@@ -122,9 +121,7 @@ class SmallTeam:
 
     def inside(self, s: ScalarPercepts) -> int:
         """How many measured robots are in the measured region (as the runtime counts)."""
-        agents, (c0, c1, r2) = self._measured
-        x, y = s.x, s.y
-        return sum((x[i] - c0) * (x[i] - c0) + (y[i] - c1) * (y[i] - c1) <= r2 for i in agents)
+        return sum(inside_xy(s, *self._measured))
 
     def holds(self, trig: Trigger, s: ScalarPercepts) -> list:
         """[n] bool of `trig` for its agents (the one trial)."""

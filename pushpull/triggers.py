@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from pushpull.behaviors.base import BindError, Bound, NoParams, P, has_kernel
+from pushpull.behaviors.base import BindError, Bound, NoParams, P, area_xy, has_kernel, indices
 from pushpull.errors import did_you_mean
 from pushpull.parameters import param
 
@@ -75,10 +75,10 @@ def holds(trig: Trigger, s: ScalarPercepts) -> list[bool]:
     return trig(s.percepts)[0].tolist()  # type: ignore[no-any-return]
 
 
-def _inside_xy(s: ScalarPercepts, agents, region) -> list[bool]:
-    """`_inside` for the robots `agents` of one trial, in the same operations."""
-    c0, c1 = region.center.tolist()
-    r2 = region.radius**2
+def inside_xy(s: ScalarPercepts, agents, area: tuple[float, float, float]) -> list[bool]:
+    """`_inside` for the robots `agents` of one trial, in the same operations (`area`:
+    `area_xy` of the region)."""
+    c0, c1, r2 = area
     x, y = s.x, s.y
     return [(x[i] - c0) * (x[i] - c0) + (y[i] - c1) * (y[i] - c1) <= r2 for i in agents]
 
@@ -300,12 +300,13 @@ class InRegion(Trigger[RegionParams]):
     def __init__(self, params, world, agents, states):
         super().__init__(params, world, agents, states)
         self.area = self.region(params.region, "region")
+        self.area_xy = area_xy(self.area)
 
     def __call__(self, p: Percepts) -> np.ndarray:
         return _inside(p.pos[:, self.agents], self.area)
 
     def kernel(self, s: ScalarPercepts) -> list[bool]:
-        return _inside_xy(s, range(self.agents.start, self.agents.stop), self.area)
+        return inside_xy(s, range(self.agents.start, self.agents.stop), self.area_xy)
 
     def describe(self) -> str:
         return f"in {self.params.region}"
@@ -329,7 +330,8 @@ class AllInRegion(Trigger[AllInRegionParams]):
         super().__init__(params, world, agents, states)
         self.group = self.columns([params.role], "role")
         self.area = self.region(params.region, "region")
-        self.group_list = np.arange(world.n_agents)[self.group].tolist()
+        self.group_list = indices(self.group, world.n_agents)
+        self.area_xy = area_xy(self.area)
 
     def __call__(self, p: Percepts) -> np.ndarray:
         inside = _inside(p.pos[:, self.group], self.area)
@@ -337,7 +339,7 @@ class AllInRegion(Trigger[AllInRegionParams]):
         return self._broadcast(p, hit)
 
     def kernel(self, s: ScalarPercepts) -> list[bool]:
-        inside = _inside_xy(s, self.group_list, self.area)
+        inside = inside_xy(s, self.group_list, self.area_xy)
         return [all(inside) and len(inside) > 0] * self.n
 
     def describe(self) -> str:

@@ -114,10 +114,14 @@ class Behavior(Bound[P]):
 def has_kernel(cls: type) -> bool:
     """Whether `cls` has a scalar kernel for its own `__call__` (a subclass that overrides
     `__call__` and not `kernel` has none: the inherited one computes something else)."""
-    for klass in cls.__mro__:
-        if "__call__" in klass.__dict__:
-            return "kernel" in klass.__dict__
-    return False
+    found = _HAS_KERNEL.get(cls)
+    if found is None:  # asked at every step of the scalar path: the MRO is walked once
+        owner = next((k for k in cls.__mro__ if "__call__" in k.__dict__), None)
+        found = _HAS_KERNEL[cls] = owner is not None and "kernel" in owner.__dict__
+    return found
+
+
+_HAS_KERNEL: dict[type, bool] = {}
 
 
 def unit(vec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -141,3 +145,15 @@ def noise_directions(noise: np.ndarray) -> np.ndarray:
     np.cos(angle, out=fresh[..., 0])
     np.sin(angle, out=fresh[..., 1])
     return fresh
+
+
+def indices(sel: slice | np.ndarray, n: int) -> list[int]:
+    """The agent indices a slice or index array over `n` agents selects, as a list (for
+    kernels, which read them at every step)."""
+    return np.arange(n)[sel].tolist()  # type: ignore[no-any-return]
+
+
+def area_xy(region: Region) -> tuple[float, float, float]:
+    """A region's centre x, centre y and radius squared, as Python floats (for kernels)."""
+    c0, c1 = region.center.tolist()
+    return c0, c1, region.radius**2

@@ -35,6 +35,7 @@ class StayNear(Behavior[StayNearParams]):
         self.centers = np.array(
             [self.region(a, f"anchors.{i}").center for i, a in enumerate(params.anchors)]
         )
+        self.center_list = self.centers.tolist()  # the kernel's, as Python floats
 
     def __call__(self, p: Percepts) -> np.ndarray:
         out = np.zeros((p.pos.shape[0], self.n, 2))
@@ -46,7 +47,7 @@ class StayNear(Behavior[StayNearParams]):
 
     def kernel(self, s: ScalarPercepts) -> list[Vec]:
         r = self.params.radius
-        centers = self.centers.tolist()
+        centers = self.center_list
         out: list[Vec] = []
         for i in range(self.agents.start, self.agents.stop):
             xi, yi = s.x[i], s.y[i]
@@ -76,12 +77,13 @@ class GoToGoal(Behavior[GoToGoalParams]):
     def __init__(self, params, world, agents):
         super().__init__(params, world, agents)
         self.center = self.region(params.goal, "goal").center
+        self.center_xy = tuple(self.center.tolist())  # the kernel's, as Python floats
 
     def __call__(self, p: Percepts) -> np.ndarray:
         return unit(self.center - p.pos[:, self.agents])[0]
 
     def kernel(self, s: ScalarPercepts) -> list[Vec]:
-        c0, c1 = self.center.tolist()
+        c0, c1 = self.center_xy
         out: list[Vec] = []
         for i in range(self.agents.start, self.agents.stop):
             ux, uy, _ = unit_xy(c0 - s.x[i], c1 - s.y[i])

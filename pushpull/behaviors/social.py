@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pushpull.behaviors.base import EPS, Behavior, unit, unit_xy
+from pushpull.behaviors.base import EPS, Behavior, area_xy, indices, unit, unit_xy
 from pushpull.parameters import param
 
 if TYPE_CHECKING:  # annotations only: validation need not import the world
@@ -35,7 +35,7 @@ class Repel(Behavior[RepelParams]):
     def __init__(self, params, world, agents):
         super().__init__(params, world, agents)
         self.cols = self.columns(params.roles)
-        self.col_list = np.arange(world.n_agents)[self.cols].tolist()
+        self.col_list = indices(self.cols, world.n_agents)
 
     def contributes(self) -> bool:
         # Zero unless some robot has another robot of the roles to be repelled by.
@@ -87,7 +87,7 @@ class FollowShill(Behavior[FollowShillParams]):
     def __init__(self, params, world, agents):
         super().__init__(params, world, agents)
         self.cols = self.columns([params.role], field="role")
-        self.col_list = np.arange(world.n_agents)[self.cols].tolist()
+        self.col_list = indices(self.cols, world.n_agents)
 
     def __call__(self, p: Percepts) -> np.ndarray:
         r = self.params.sphere
@@ -151,7 +151,10 @@ class Pursue(Behavior[PursueParams]):
         self.ignore = (
             None if params.ignore_in is None else self.region(params.ignore_in, "ignore_in")
         )
-        self.col_list = np.arange(world.n_agents)[self.cols].tolist()
+        self.col_list = indices(self.cols, world.n_agents)
+        # The kernel's numbers, as Python floats (the regions do not change).
+        self.goal_xy = tuple(self.goal.tolist())
+        self.ignore_area = None if self.ignore is None else area_xy(self.ignore)
 
     def __call__(self, p: Percepts) -> np.ndarray:
         cols, view = self.cols, self.params.view
@@ -179,13 +182,12 @@ class Pursue(Behavior[PursueParams]):
         view = prm.view
         x, y = s.x, s.y
         cols = self.col_list
-        if self.ignore is not None:
-            c0, c1 = self.ignore.center.tolist()
-            r2 = self.ignore.radius**2
+        if self.ignore_area is not None:
+            c0, c1, r2 = self.ignore_area
             keep = [(x[j] - c0) * (x[j] - c0) + (y[j] - c1) * (y[j] - c1) > r2 for j in cols]
         else:
             keep = [True] * len(cols)
-        g0, g1 = self.goal.tolist()
+        g0, g1 = self.goal_xy
         out: list[Vec] = []
         for i in range(self.agents.start, self.agents.stop):
             di, vi = d[i], seen[i]
