@@ -50,7 +50,7 @@ class ScalarPercepts:
         step: int,
         uniform: np.ndarray | None,
         sight: tuple[list, list],
-        directions: Callable[[], list[Vec]] | None = None,
+        directions: Callable[[int], list[Vec]] | None = None,
     ):
         self.world, self.step = world, step
         self._pos, self._state, self._urging, self._time_in = pos, state, urging, time_in
@@ -65,7 +65,7 @@ class ScalarPercepts:
         self._geometry: tuple[list, list, list, list] | None = None
         self._percepts: Percepts | None = None
         self._dirs: list[Vec] | None = None
-        self._noise_list: list[Vec] | None = None
+        self._noise_list: list[list[float]] | None = None
 
     @property
     def percepts(self) -> Percepts:
@@ -84,16 +84,16 @@ class ScalarPercepts:
         return self._percepts
 
     @property
-    def noise(self) -> list[Vec]:
+    def noise(self) -> list[list[float]]:
         if self._noise_list is None:
-            self._noise_list = [tuple(u) for u in self._noise[0].tolist()]  # type: ignore[misc]
+            self._noise_list = self._noise[0].tolist()  # [u0, u1] per robot
         return self._noise_list  # type: ignore[return-value]
 
     @property
     def directions(self) -> list[Vec]:
         if self._dirs is None:
             if self._directions_of is not None:
-                self._dirs = self._directions_of()
+                self._dirs = self._directions_of(self.step)
             else:
                 self._dirs = noise_directions(self._noise)[0].tolist()
         return self._dirs  # type: ignore[return-value]

@@ -91,18 +91,14 @@ class SmallTeam:
         self._measured = indices(meas, self.n), area_xy(region)
         self._block = self._fresh = None
 
-    def _directions(self, step: int):
-        """A provider of this step's noise directions: for a new block of noise, all of its
-        directions at once (one numpy call instead of one a step)."""
-
-        def directions() -> list:
-            rt = self.runtime
-            if rt._noise is not self._block:
-                self._block = rt._noise
-                self._fresh = noise_directions(self._block)
-            return self._fresh[step % rt._block, 0].tolist()
-
-        return directions
+    def _directions(self, step: int) -> list:
+        """This step's noise directions: for a new block of noise, all of its directions at
+        once (one numpy call instead of one a step)."""
+        rt = self.runtime
+        if rt._noise is not self._block:
+            self._block = rt._noise
+            self._fresh = noise_directions(self._block)
+        return self._fresh[step % rt._block, 0].tolist()  # type: ignore[no-any-return]
 
     def sense(self, pos, state, urging, time_in, noise_, step, uniform) -> ScalarPercepts:
         """The step's percepts (`noise_` is the runtime's noise for this step)."""
@@ -116,7 +112,7 @@ class SmallTeam:
             step,
             uniform,
             self._sight,
-            self._directions(step),
+            self._directions,
         )
 
     def inside(self, s: ScalarPercepts) -> int:
