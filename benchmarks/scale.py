@@ -28,6 +28,7 @@ reference path) and prints the ratio.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -108,7 +109,7 @@ def scaled_scenario(agents: int) -> Scenario:
             for term in asm.terms:
                 if term.use.behavior == "StayNear" and id(term) not in stretched:
                     stretched.add(id(term))
-                    term.params = term.params.model_copy(update={"radius": term.params.radius * s})
+                    term.params = dataclasses.replace(term.params, radius=term.params.radius * s)
     sc.stop_when = None  # run every step
     return sc
 
