@@ -172,6 +172,7 @@ def compile_team(scenario: Scenario, registry: Registry | None = None) -> Team:
             updates=spec.motion.updates,
         ),
         scenario=scenario,
+        states=table,
     )
     # Each random trigger gets its own columns of the step's uniform numbers.
     leaves = {id(t): t for expr in team.triggers() for t in expr.leaves()}

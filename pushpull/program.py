@@ -62,12 +62,7 @@ def _trigger_data(trig: Trigger) -> dict[str, Any]:
 def program_data(team: Team) -> dict[str, Any]:
     """The team as plain data (see `load_program`)."""
     world = team.world
-    states = None
-    for role in team.roles:  # every bound trigger holds the same table
-        for t in role.transitions:
-            for leaf in t.trigger.leaves():
-                states = getattr(leaf, "states", None) or states
-    table = states or StateTable({})
+    table = team.states
     return {
         "format": FORMAT,
         "world": {
@@ -209,4 +204,5 @@ def load_program(data: dict[str, Any]) -> Team:
         measure_region=world.regions[data["measure"]["region"]],
         motion=Motion(**data["motion"]),
         draws=data["draws"],
+        states=table,
     )

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from pushpull.behaviors.base import Behavior
-from pushpull.triggers import Trigger
+from pushpull.triggers import StateTable, Trigger
 from pushpull.world import Region, World
 
 
@@ -76,6 +76,8 @@ class Team:
     scenario: Any = None  # the loaded Scenario (None where read back from data)
     placements: dict[str, dict] = field(default_factory=dict)
     draws: int = 0  # uniform numbers per robot per step that random triggers need
+    #: Every role's state ids, as the triggers were bound with.
+    states: StateTable = field(default_factory=lambda: StateTable({}))
 
     def triggers(self) -> list[Trigger]:
         """Every compiled trigger expression: each transition's, then `stop_when`'s."""
