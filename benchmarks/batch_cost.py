@@ -23,9 +23,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from peer import WORLDS, pushpull_world
 
-from pushpull.compile import compile_team
 from pushpull.experiment.batching import STEP_FIXED_S, STEP_PAIR_S, step_cost
-from pushpull.run import simulate
+from pushpull.spec.compile import compile_team
+from pushpull.targets.simulate import simulate
 
 
 def main() -> int:

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pushpull.run import scenario_with_mission, simulate
-from pushpull.spec import load_mission
+from pushpull.spec.models import load_mission
+from pushpull.targets.simulate import scenario_with_mission, simulate
 
 ROOT = Path(__file__).resolve().parent.parent
 GALLERY = [  # (scenario, gallery mission, the paper's mission for its role or None)

@@ -30,9 +30,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from scale import machine
 
-from pushpull.compile import compile_team
 from pushpull.experiment.spec import load_experiment
-from pushpull.run import simulate
+from pushpull.spec.compile import compile_team
+from pushpull.targets.simulate import simulate
 
 ROOT = Path(__file__).resolve().parent.parent
 WORLDS = {

@@ -43,13 +43,13 @@ import numpy as np
 import scipy
 from scipy.spatial import cKDTree
 
-from pushpull import gridsearch
-from pushpull.compile import Team, compile_team
-from pushpull.neighbors import choose
-from pushpull.reference import REFERENCE_ENV
-from pushpull.runtime import Runtime
-from pushpull.sim import Simulator
-from pushpull.spec import Scenario, load_scenario
+from pushpull.runtime import gridsearch
+from pushpull.runtime.engine import Runtime
+from pushpull.runtime.neighbors import choose
+from pushpull.runtime.reference import REFERENCE_ENV
+from pushpull.spec.compile import Team, compile_team
+from pushpull.spec.models import Scenario, load_scenario
+from pushpull.targets.simulator import Simulator
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "scale.yaml"

@@ -14,8 +14,8 @@ import argparse
 import time
 from pathlib import Path
 
-from pushpull.compile import compile_team
-from pushpull.run import scenario_with_mission, simulate
+from pushpull.spec.compile import compile_team
+from pushpull.targets.simulate import scenario_with_mission, simulate
 
 ROOT = Path(__file__).resolve().parent.parent
 

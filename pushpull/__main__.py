@@ -1,5 +1,5 @@
 import sys
 
-from pushpull.cli import main
+from pushpull.cli.main import main
 
 sys.exit(main())

@@ -2,7 +2,7 @@
 
 A behaviour's `Params` is a plain dataclass (standard library only), so the run-time code
 needs numpy and nothing else and can travel where pydantic is not installed (the Robotarium).
-Validation happens once, when a file is loaded: `pushpull.parammodels` turns each declaration
+Validation happens once, when a file is loaded: `pushpull.spec.parammodels` turns each declaration
 into a pydantic model (types, the constraints given to `param`, `extra="forbid"`), and a
 declaration's `__post_init__` checks what spans several fields::
 

@@ -43,9 +43,9 @@ from pushpull.behaviors import (
 )
 from pushpull.behaviors.base import has_kernel
 from pushpull.errors import PushpullError
-from pushpull.parammodels import from_model, params_model
-from pushpull.registry import contract_problems
-from pushpull.scalarpercepts import ScalarPercepts, sight_of
+from pushpull.runtime.scalarpercepts import ScalarPercepts, sight_of
+from pushpull.spec.parammodels import from_model, params_model
+from pushpull.spec.registry import contract_problems
 from pushpull.triggers import (
     After,
     AllInRegion,

@@ -13,7 +13,7 @@ from pushpull.errors import did_you_mean
 from pushpull.parameters import param
 
 if TYPE_CHECKING:  # annotations only: validation need not import the world
-    from pushpull.scalarpercepts import ScalarPercepts
+    from pushpull.runtime.scalarpercepts import ScalarPercepts
     from pushpull.world import Percepts, World
 
 

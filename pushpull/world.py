@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pushpull.neighbors import (
+from pushpull.runtime.neighbors import (
     DenseIndex,
     Pairs,
     SparseIndex,
@@ -14,7 +14,7 @@ from pushpull.neighbors import (
     line_of_sight,
     pairwise,
 )
-from pushpull.obstacles import Obstacles
+from pushpull.runtime.obstacles import Obstacles
 
 __all__ = ["Percepts", "Region", "World", "line_of_sight", "pairwise"]
 
@@ -54,7 +54,7 @@ class World:
         return len(self.obstacle_radii) > 0
 
     def obstacles(self, batch: int) -> Obstacles:
-        """The obstacles of each of `batch` trials (see pushpull.obstacles)."""
+        """The obstacles of each of `batch` trials (see pushpull.runtime.obstacles)."""
         if self.trial_obstacles is None:
             found = self._same.get(batch)
             if found is None:  # (asked every step: made once per batch size)
@@ -80,7 +80,7 @@ class World:
 class Percepts:
     """What the agents perceive at one step, for B trials and N agents at once.
 
-    Robots near a robot: `pairs(rows, cols, radius)` (see pushpull.neighbors), answered from
+    Robots near a robot: `pairs(rows, cols, radius)` (see pushpull.runtime.neighbors), answered from
     dense [B, N, N] arrays for small teams and from KD-trees for large ones (`method`).
 
     The dense arrays themselves stay available, computed on first use: `visible[b, i, j]` is

@@ -31,7 +31,7 @@ def write(tmp_path):
 @pytest.fixture(params=["grid", "trees"])
 def sparse_search(request, monkeypatch):
     """Run a test twice: large-world queries answered by the compiled grid, then by KD-trees."""
-    from pushpull import gridsearch
+    from pushpull.runtime import gridsearch
 
     if request.param == "grid":
         if not gridsearch.available():

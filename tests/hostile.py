@@ -69,7 +69,7 @@ def run_cli(argv: list[str], limit: float = TIME_CAP) -> tuple[int | None, str, 
     An exception that escapes is written to stderr as a traceback (and the status is None);
     a run past `limit` seconds is stopped by an alarm and reported the same way.
     """
-    from pushpull.cli import main
+    from pushpull.cli.main import main
 
     out, err = io.StringIO(), io.StringIO()
 

@@ -8,11 +8,11 @@ from pathlib import Path
 
 import pytest
 
-from pushpull import admission
-from pushpull.cli import main
+from pushpull.cli.main import main
 from pushpull.experiment.runner import make_plan, run
 from pushpull.experiment.spec import load_experiment
-from pushpull.spec import load_scenario
+from pushpull.spec import admission
+from pushpull.spec.models import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -16,7 +16,7 @@ from pushpull.behaviors import (
     StayNear,
     Wander,
 )
-from pushpull.parammodels import validate_params
+from pushpull.spec.parammodels import validate_params
 
 
 def vec(cls, world, points, agents, **params):

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from pushpull.cli import main
+from pushpull.cli.main import main
 from pushpull.experiment.calibrate import CalibrationError, calibrate
 from pushpull.experiment.runner import make_plan
 from pushpull.experiment.spec import load_experiment

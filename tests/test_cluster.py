@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from pushpull.cli import main
+from pushpull.cli.main import main
 from pushpull.experiment import cluster as cl
 from pushpull.experiment.report import write_report
 from pushpull.experiment.runner import make_plan, run, run_condition

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from pushpull.cli import main
+from pushpull.cli.main import main
 from pushpull.experiment import cluster as cl
 from pushpull.experiment.runner import make_plan, run
 from pushpull.experiment.spec import load_experiment

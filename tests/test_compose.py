@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pushpull.errors import SpecError
-from pushpull.spec import load_mission, load_scenario
+from pushpull.spec.models import load_mission, load_scenario
 
 STILL = "assemblage: Still\nbehaviors: []\n"
 
@@ -68,14 +68,14 @@ def nested(write):
 
 
 def _states(scenario_file, steps=14):
-    from pushpull.run import simulate
+    from pushpull.targets.simulate import simulate
 
     _, result = simulate(load_scenario(scenario_file), steps=steps, record=True)
     return [result.state_names[s].split(".", 1)[1] for s in result.trace_state[:, 0, 0]]
 
 
 def test_a_sub_mission_runs_as_states_of_one_flat_machine(nested):
-    from pushpull.compile import compile_team
+    from pushpull.spec.compile import compile_team
 
     team = compile_team(load_scenario(nested))
     assert team.state_names == [
@@ -181,7 +181,7 @@ def test_problems_are_located_in_the_file_that_has_them(
 
 
 def test_a_param_used_in_a_trigger_is_checked_against_the_scenario(write, nested):
-    from pushpull.compile import compile_team
+    from pushpull.spec.compile import compile_team
 
     write(
         "loop.yaml",
@@ -198,7 +198,7 @@ def test_a_param_used_in_a_trigger_is_checked_against_the_scenario(write, nested
 
 
 def test_role_state_on_a_state_running_a_sub_mission_counts_every_state_inside(write, nested):
-    from pushpull.compile import compile_team
+    from pushpull.spec.compile import compile_team
 
     text = SCENARIO.replace(
         "team:\n",
@@ -228,16 +228,16 @@ def test_the_fsa_graph_is_below_spec_and_diagram():
     import sys
 
     code = (
-        "import sys, pushpull.fsa; "
-        "assert 'pushpull.spec' not in sys.modules and 'pushpull.diagram' not in sys.modules"
+        "import sys, pushpull.spec.fsa; "
+        "assert 'pushpull.spec.models' not in sys.modules and 'pushpull.views.diagram' not in sys.modules"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
-    code = "import sys, pushpull.spec; assert 'pushpull.diagram' not in sys.modules"
+    code = "import sys, pushpull.spec.models; assert 'pushpull.views.diagram' not in sys.modules"
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
 def test_chance_inside_a_sub_mission_gets_its_own_numbers(write, nested):
-    from pushpull.compile import compile_team
+    from pushpull.spec.compile import compile_team
 
     write("loop.yaml", LOOP.replace('{after: {steps: "${step}"}}', "{chance: {p: 0.5}}"))
     team = compile_team(load_scenario(nested))

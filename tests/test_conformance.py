@@ -7,7 +7,7 @@ import pytest
 from pydantic import BaseModel, ConfigDict, Field
 
 from pushpull.behaviors import Behavior, BindError
-from pushpull.registry import default_registry
+from pushpull.spec.registry import default_registry
 from pushpull.testing import ConformanceError, check_behavior, check_trigger, conformance_world
 from pushpull.triggers import Trigger
 

@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pushpull.run import scenario_with_mission, simulate
+from pushpull.targets.simulate import scenario_with_mission, simulate
 
 
 def _scenario(root, obstacle=False):
     sc = scenario_with_mission(root / "missions/mark.yaml", None)
     if obstacle:
         # The small obstacle of the paper, so that line of sight and avoidance take part.
-        from pushpull.spec import Circle
+        from pushpull.spec.models import Circle
 
         sc.spec.obstacles = [Circle(center=[140.0, 40.0], radius=3.0)]
     return sc
@@ -52,7 +52,7 @@ def test_a_stopped_trial_stays_put_while_others_run(root):
 
 
 def test_each_trial_has_one_seed():
-    from pushpull.seeding import trial_seeds
+    from pushpull.runtime.seeding import trial_seeds
 
     assert trial_seeds(7, [0, 1, 2], None) == [7, 7, 7]
     assert trial_seeds(7, [0, 1], [3, 4]) == [3, 4]

@@ -17,9 +17,10 @@ import networkx as nx
 import pytest
 from figures import svg_figure
 
-from pushpull.cli import main
-from pushpull.compile import compile_team
-from pushpull.diagram import (
+from pushpull.cli.main import main
+from pushpull.spec.compile import compile_team
+from pushpull.spec.models import load_mission, load_scenario
+from pushpull.views.diagram import (
     Options,
     describe_trigger,
     diagram_bytes,
@@ -27,9 +28,8 @@ from pushpull.diagram import (
     mission_graph,
     team_graph,
 )
-from pushpull.diagram.geometry import edge_lines
-from pushpull.diagram.nodes import node_content
-from pushpull.spec import load_mission, load_scenario
+from pushpull.views.diagram.geometry import edge_lines
+from pushpull.views.diagram.nodes import node_content
 
 MISSIONS = ("mark", "shill", "pusher")
 SHILL_LABEL = "pusher: PushToGoal or (no pusher and after 50 steps)"
@@ -498,7 +498,7 @@ def test_tikz_compiles(paper, team, tmp_path):
 
 
 def _tex(text: str) -> str:
-    from pushpull.diagram.formats import tex
+    from pushpull.views.diagram.formats import tex
 
     return tex(text)
 
@@ -523,7 +523,7 @@ def _balanced(text: str) -> bool:
 
 
 def test_mermaid_has_every_state_and_transition(paper, big):
-    from pushpull.diagram.formats import mermaid_text
+    from pushpull.views.diagram.formats import mermaid_text
 
     for g in [*paper.values(), big]:
         text = diagram_bytes(g, "mmd", Options(detail=True))[0].decode()
@@ -693,8 +693,8 @@ def test_templates_ship_as_package_data(root):
 def test_drawings_do_not_depend_on_hash_order(root):
     """Same files, same figure: the layout may not iterate over sets of names."""
     code = (
-        "from pushpull.diagram import draw, team_graph\n"
-        "from pushpull.spec import load_scenario\n"
+        "from pushpull.views.diagram import draw, team_graph\n"
+        "from pushpull.spec.models import load_scenario\n"
         "d = draw(team_graph(load_scenario('scenarios/default.yaml')))\n"
         "print([(n, round(s.x, 3), round(s.y, 3)) for n, s in d.nodes.items()])\n"
         "print([[tuple(round(c, 3) for p in s for c in p) for s in e.segs] for e in d.edges])\n"
@@ -783,7 +783,7 @@ def _fill_of(group: ET.Element) -> str:
 
 
 def test_svg_names_states_and_edges_and_colors_fills_them_as_robots(team, paper):
-    from pushpull.style import default_style
+    from pushpull.views.style import default_style
 
     plain = _by_id(diagram_bytes(paper["mark"], "svg", Options())[0])
     assert {"state:AnchoredWander", "state:FollowShill", "state:FollowShill:inner"} <= set(plain)
@@ -830,7 +830,7 @@ def test_diagram_colors_option(tmp_path, capsys, root):
 
 
 def test_the_label_checker_catches_a_label_beside_another_line():
-    from pushpull.diagram.geometry import Drawing, EdgeShape, Label, Style, line_seg
+    from pushpull.views.diagram.geometry import Drawing, EdgeShape, Label, Style, line_seg
 
     def edge(u, v, y, label_y):
         lab = Label(["x"], 10.0, 4.0, 8.0)
@@ -846,7 +846,7 @@ def test_the_label_checker_catches_a_label_beside_another_line():
 
 
 def test_nested_missions_are_drawn_with_a_frame_around_the_sub_mission(root, tmp_path):
-    from pushpull.diagram import write_diagram
+    from pushpull.views.diagram import write_diagram
 
     g = mission_graph(load_mission(root / "missions/gallery/patrol_sentry.yaml"))
     assert g.nodes["Patrol"]["runs"] == "patrol.yaml"

@@ -10,8 +10,9 @@ from pathlib import Path
 import networkx as nx
 import pytest
 
-from pushpull.diagram import Options, draw, mission_graph, team_graph
-from pushpull.diagram.geometry import (
+from pushpull.spec.models import load_mission, load_scenario
+from pushpull.views.diagram import Options, draw, mission_graph, team_graph
+from pushpull.views.diagram.geometry import (
     LABEL_MARGIN,
     Drawing,
     EdgeShape,
@@ -21,8 +22,7 @@ from pushpull.diagram.geometry import (
     _rect_distance,
     line_seg,
 )
-from pushpull.diagram.layout import CLEAR
-from pushpull.spec import load_mission, load_scenario
+from pushpull.views.diagram.layout import CLEAR
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSIONS = [
@@ -282,7 +282,7 @@ def test_svg_text_is_text_in_the_named_font(missions, teams):
     font first; no glyph outlines are drawn instead."""
     import xml.etree.ElementTree as ET
 
-    from pushpull.diagram import diagram_bytes
+    from pushpull.views.diagram import diagram_bytes
 
     ns = "{http://www.w3.org/2000/svg}"
     for g, o in [
@@ -307,7 +307,7 @@ def test_svg_text_is_text_in_the_named_font(missions, teams):
 def test_circular_team_panels_are_as_tall_as_their_content(teams):
     """Side by side, each circular panel holds its role's figure and the role's name, with no
     room to spare (the layered view levels ranks across panels instead)."""
-    from pushpull.diagram.layout import PANEL_PAD
+    from pushpull.views.diagram.layout import PANEL_PAD
 
     d = draw(teams["scenarios/gallery/relay.yaml"], Options(layout="circular"))
     for panel in d.panels:
@@ -327,7 +327,7 @@ def test_circular_team_panels_are_as_tall_as_their_content(teams):
 def test_layered_without_lines_places_the_states_and_ranks_of_the_full_drawing(missions):
     """The team view levels its panels by the ranks of a drawing made without lines: the
     states and ranks are those of the full drawing, and no line is routed."""
-    from pushpull.diagram.layout import layered
+    from pushpull.views.diagram.layout import layered
 
     style = Options().style()
     for name, g in missions.items():

@@ -7,7 +7,7 @@ import re
 import pytest
 
 from pushpull.behaviors import BUILTIN_BEHAVIORS
-from pushpull.parammodels import params_model
+from pushpull.spec.parammodels import params_model
 from pushpull.triggers import BUILTIN_TRIGGERS
 
 
@@ -32,9 +32,9 @@ def test_every_trigger_and_parameter_is_documented(root, cls):
 def test_the_format_examples_are_valid_files(root, tmp_path):
     import shutil
 
-    from pushpull.compile import compile_team
-    from pushpull.registry import default_registry
-    from pushpull.spec import load_assemblage, load_mission, load_scenario
+    from pushpull.spec.compile import compile_team
+    from pushpull.spec.models import load_assemblage, load_mission, load_scenario
+    from pushpull.spec.registry import default_registry
 
     text = (root / "docs/missions.md").read_text()
     blocks = re.findall(r"```yaml\n(.*?)```", text, flags=re.S)
@@ -57,7 +57,7 @@ def test_the_format_examples_are_valid_files(root, tmp_path):
 def test_every_format_has_a_json_schema(capsys):
     import json
 
-    from pushpull.cli import main
+    from pushpull.cli.main import main
 
     for kind in ("mission", "assemblage", "scenario", "experiment"):
         assert main(["schema", kind]) == 0

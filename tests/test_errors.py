@@ -11,13 +11,13 @@ import types
 import pytest
 
 import pushpull
-from pushpull import cli
+from pushpull.cli import main as cli
 from pushpull.errors import PushpullError, SpecError, UsageError
 from pushpull.experiment.runner import ConditionFailed
-from pushpull.registry import UnknownName
+from pushpull.spec.registry import UnknownName
 
 #: Public errors not yet derived from PushpullError, by "module.Class" (none).
-NOT_YET_ROOTED: set[str] = {"pushpull.robotarium.drive.RpsMissing"}  # drive.py stands alone
+NOT_YET_ROOTED: set[str] = {"pushpull.targets.robotarium.drive.RpsMissing"}  # drive.py stands alone
 
 
 def _modules() -> list[types.ModuleType]:
@@ -48,8 +48,8 @@ def test_the_walk_finds_the_package_errors():
     assert {
         "pushpull.errors.SpecError",
         "pushpull.experiment.store.StoreError",
-        "pushpull.registry.UnknownName",
-        "pushpull.robotarium.drive.RpsMissing",
+        "pushpull.spec.registry.UnknownName",
+        "pushpull.targets.robotarium.drive.RpsMissing",
     } <= names
 
 
@@ -70,8 +70,8 @@ def test_every_error_has_an_exit_code_of_1_or_2():
 
 
 def test_errors_keep_the_bases_code_catches_them_by():
-    from pushpull.registry import InvalidPlugin, NameClash
-    from pushpull.robotarium.drive import RpsMissing
+    from pushpull.spec.registry import InvalidPlugin, NameClash
+    from pushpull.targets.robotarium.drive import RpsMissing
     from pushpull.testing import ConformanceError
 
     assert issubclass(RpsMissing, ImportError)

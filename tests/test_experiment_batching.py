@@ -10,14 +10,14 @@ import numpy as np
 import pytest
 
 from pushpull.behaviors import AvoidObstacle
-from pushpull.compile import compile_team, obstacles_of
 from pushpull.experiment import batching
 from pushpull.experiment.runner import make_plan, run, run_batch, run_condition
 from pushpull.experiment.spec import load_experiment
 from pushpull.experiment.store import read_rows
-from pushpull.obstacles import Obstacles
-from pushpull.runtime import Runtime
-from pushpull.sim import Simulator
+from pushpull.runtime.engine import Runtime
+from pushpull.runtime.obstacles import Obstacles
+from pushpull.spec.compile import compile_team, obstacles_of
+from pushpull.targets.simulator import Simulator
 
 # Obstacles in the start region, where the robots are from the first step: none, one, two.
 OBSTACLE_LEVELS = """
@@ -157,7 +157,7 @@ def test_batches_group_by_key_and_leave_every_worker_work():
 
 
 def test_the_largest_batch_keeps_to_the_dense_path():
-    from pushpull.neighbors import DENSE_MAX_ENTRIES, choose
+    from pushpull.runtime.neighbors import DENSE_MAX_ENTRIES, choose
 
     for agents in (6, 15, 40, 100):
         size = batching.largest_batch(agents)
@@ -169,7 +169,7 @@ def test_the_largest_batch_keeps_to_the_dense_path():
 def test_a_team_with_a_sub_mission_shares_batches(root):
     from types import SimpleNamespace
 
-    from pushpull.spec import load_scenario
+    from pushpull.spec.models import load_scenario
     from pushpull.triggers import InScope
 
     team = compile_team(load_scenario(root / "scenarios/gallery/patrol.yaml"))

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from pushpull.cli import main
+from pushpull.cli.main import main
 from pushpull.experiment.runner import make_plan, run, run_condition
 from pushpull.experiment.spec import load_experiment
 from pushpull.experiment.store import TrialStore, read_rows

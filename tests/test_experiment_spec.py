@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-from pushpull.cli import main
+from pushpull.cli.main import main
 from pushpull.errors import SpecError
 from pushpull.experiment.grid import condition_seed
 from pushpull.experiment.spec import check_experiment, load_experiment
-from pushpull.spec import load_scenario
+from pushpull.spec.models import load_scenario
 
 
 def _experiment(write, root, body: str, name: str = "exp.yaml"):
@@ -285,7 +285,7 @@ def test_load_scenario_hook_sees_every_file_and_may_replace_data(root):
 
 
 def test_a_file_read_again_is_the_same_data_and_not_shared(write):
-    from pushpull.yamlio import load_file
+    from pushpull.spec.yamlio import load_file
 
     f = write("a.yaml", "a: {b: [1, 2]}\n")
     one, two = load_file(f), load_file(f)

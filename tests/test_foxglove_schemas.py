@@ -12,8 +12,8 @@ import pytest
 from google.protobuf import descriptor_pb2
 from mcap.reader import make_reader
 
-from pushpull.cli import main
-from pushpull.scene import POSES, SCENE
+from pushpull.cli.main import main
+from pushpull.outputs.scene import POSES, SCENE
 
 ROOT = Path(__file__).resolve().parent.parent
 F = descriptor_pb2.FieldDescriptorProto

@@ -8,10 +8,10 @@ from pathlib import Path
 import pytest
 from figures import svg_figure
 
-from pushpull.cli import main
-from pushpull.diagram import mission_graph
-from pushpull.run import scenario_with_mission, simulate, world_info
-from pushpull.spec import load_mission
+from pushpull.cli.main import main
+from pushpull.spec.models import load_mission
+from pushpull.targets.simulate import scenario_with_mission, simulate, world_info
+from pushpull.views.diagram import mission_graph
 
 ROOT = Path(__file__).resolve().parent.parent
 

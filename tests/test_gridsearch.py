@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pushpull import gridsearch, neighbors
-from pushpull.compile import compile_team
-from pushpull.runtime import Runtime
-from pushpull.sim import Simulator
-from pushpull.spec import load_scenario
+from pushpull.runtime import gridsearch, neighbors
+from pushpull.runtime.engine import Runtime
+from pushpull.spec.compile import compile_team
+from pushpull.spec.models import load_scenario
+from pushpull.targets.simulator import Simulator
 
 needs_numba = pytest.mark.skipif(
     not gridsearch.available(),

@@ -9,11 +9,11 @@ import time
 
 import numpy as np
 
-from pushpull.compile import compile_team
-from pushpull.program import load_program, program_data
-from pushpull.runtime import Runtime
-from pushpull.spec import load_scenario
-from pushpull.target import HardwareTarget
+from pushpull.runtime.engine import Runtime
+from pushpull.runtime.program import load_program, program_data
+from pushpull.spec.compile import compile_team
+from pushpull.spec.models import load_scenario
+from pushpull.targets.interface import HardwareTarget
 
 
 class MockRobots:
@@ -84,8 +84,8 @@ def test_the_run_time_modules_import_without_pydantic(root, tmp_path):
         "        if name.split('.')[0] in ('pydantic', 'yaml', 'jinja2', 'networkx'):\n"
         "            raise ImportError('blocked: ' + name)\n"
         "sys.meta_path.insert(0, Block())\n"
-        "import pushpull.program, pushpull.runtime, pushpull.smallteam, pushpull.target\n"
-        "import pushpull.behaviors, pushpull.triggers, pushpull.robotarium.robots\n"
+        "import pushpull.runtime.program, pushpull.runtime.engine, pushpull.runtime.smallteam, pushpull.targets.interface\n"
+        "import pushpull.behaviors, pushpull.triggers, pushpull.targets.robotarium.robots\n"
         "print('ok')\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)

@@ -8,12 +8,12 @@ from pathlib import Path
 
 import pytest
 
-from pushpull.cli import main
+from pushpull.cli.main import main
 from pushpull.errors import SpecError
 from pushpull.experiment.runner import make_plan, run_condition
 from pushpull.experiment.spec import load_experiment
 from pushpull.experiment.store import StoreError, TrialStore
-from pushpull.output import write_atomic
+from pushpull.outputs.files import write_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -26,7 +26,7 @@ class _Full(io.BytesIO):
 def test_a_full_disk_names_the_file_and_keeps_the_old_one(tmp_path, monkeypatch):
     path = tmp_path / "summary.json"
     path.write_bytes(b"old")
-    monkeypatch.setattr("pushpull.output.os.fdopen", lambda fd, mode: _Full())
+    monkeypatch.setattr("pushpull.outputs.files.os.fdopen", lambda fd, mode: _Full())
     with pytest.raises(SpecError) as err:
         write_atomic(path, b"x" * 5000)
     [p] = err.value.problems

@@ -9,8 +9,8 @@ from helpers import make_world, percepts
 from pydantic import ValidationError
 
 from pushpull.behaviors import SwirlObstacle, Wander
-from pushpull.parammodels import validate_params
-from pushpull.run import scenario_with_mission, simulate
+from pushpull.spec.parammodels import validate_params
+from pushpull.targets.simulate import scenario_with_mission, simulate
 
 
 # --- Wander, hold: fixed (MissionLab's NOISE: a counter up to persistence) ------------------
@@ -119,9 +119,9 @@ def test_asynchronous_updates_are_reproducible_and_per_trial(root):
 
 def test_asynchronous_robots_move_one_at_a_time(root):
     """Each robot's move is the one it would make on seeing the moves before its turn."""
-    from pushpull.compile import compile_team
-    from pushpull.runtime import Runtime
-    from pushpull.sim import Simulator
+    from pushpull.runtime.engine import Runtime
+    from pushpull.spec.compile import compile_team
+    from pushpull.targets.simulator import Simulator
 
     sc = _scenario(root, "asynchronous")
     team = compile_team(sc)
@@ -146,9 +146,9 @@ def test_asynchronous_robots_move_one_at_a_time(root):
 
 
 def test_asynchronous_vectors_are_recorded_as_each_robot_summed_them(root):
-    from pushpull.compile import compile_team
-    from pushpull.runtime import Runtime
-    from pushpull.sim import Simulator
+    from pushpull.runtime.engine import Runtime
+    from pushpull.spec.compile import compile_team
+    from pushpull.targets.simulator import Simulator
 
     sc = _scenario(root, "asynchronous")
     team = compile_team(sc)

@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 from helpers import make_world
 
-from pushpull import neighbors
 from pushpull.behaviors import BUILTIN_BEHAVIORS
-from pushpull.compile import compile_team
-from pushpull.runtime import Runtime
-from pushpull.sim import Simulator
-from pushpull.spec import Circle, load_scenario
+from pushpull.runtime import neighbors
+from pushpull.runtime.engine import Runtime
+from pushpull.spec.compile import compile_team
+from pushpull.spec.models import Circle, load_scenario
+from pushpull.targets.simulator import Simulator
 from pushpull.testing import BUILTIN_EXAMPLES
 from pushpull.triggers import BUILTIN_TRIGGERS, StateTable
 from pushpull.world import Percepts

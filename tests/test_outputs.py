@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from pushpull.cli import main
+from pushpull.cli.main import main
 
 ROOT = Path(__file__).resolve().parent.parent
 MARK = str(ROOT / "missions/mark.yaml")

@@ -27,7 +27,7 @@ def _requirement_names(deps: list[str]) -> set[str]:
 
 def test_the_distribution_is_named_once_and_plugins_depend_on_that_name():
     assert PROJECT["name"] == DISTRIBUTION
-    assert PROJECT["scripts"] == {"pushpull": "pushpull.cli:main"}
+    assert PROJECT["scripts"] == {"pushpull": "pushpull.cli.main:main"}
     herding = tomllib.loads((ROOT / "behaviors/pushpull-herding/pyproject.toml").read_text())
     assert DISTRIBUTION in _requirement_names(herding["project"]["dependencies"])
     # The plugin template in the docs: a dependency on the unrelated `pushpull` would install it.
@@ -91,7 +91,7 @@ def test_the_wheel_carries_complete_metadata_and_every_package_file(built):
     assert _requirement_names(meta.get_all("Requires-Dist")) >= _requirement_names(
         PROJECT["dependencies"]
     )
-    assert "pushpull = pushpull.cli:main" in entry_points
+    assert "pushpull = pushpull.cli.main:main" in entry_points
     assert "[pushpull.behaviors]" in entry_points and "[pushpull.triggers]" in entry_points
     # Every module and package-data file of the source tree is in the wheel.
     patterns = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"][
@@ -107,7 +107,7 @@ def test_the_wheel_carries_complete_metadata_and_every_package_file(built):
 def test_the_sdist_carries_the_license_readme_and_sources(built):
     with tarfile.open(built["sdist"]) as t:
         names = {n.split("/", 1)[1] for n in t.getnames() if "/" in n}
-    assert {"LICENSE", "README.md", "pyproject.toml", "pushpull/cli.py"} <= names
+    assert {"LICENSE", "README.md", "pyproject.toml", "pushpull/cli/main.py"} <= names
     assert "pushpull/data/paper.yaml" in names
 
 

@@ -16,11 +16,11 @@ import pytest
 
 from pushpull import DISTRIBUTION
 from pushpull.behaviors import BUILTIN_BEHAVIORS
-from pushpull.cli import main
+from pushpull.cli.main import main
 from pushpull.errors import SpecError
-from pushpull.registry import InvalidPlugin, NameClash, Registry, default_registry
-from pushpull.run import scenario_with_mission, simulate
-from pushpull.spec import load_mission, load_scenario
+from pushpull.spec.models import load_mission, load_scenario
+from pushpull.spec.registry import InvalidPlugin, NameClash, Registry, default_registry
+from pushpull.targets.simulate import scenario_with_mission, simulate
 from pushpull.testing import check_behavior
 from pushpull.triggers import BUILTIN_TRIGGERS
 
@@ -136,9 +136,9 @@ def test_builtins_are_declared_as_entry_points_of_pushpull():
 
 def test_nothing_is_registered_by_importing():
     code = (
-        "import pushpull.cli, pushpull.spec, pushpull.compile, pushpull.run, pushpull.testing, "
-        "pushpull.plugins, pushpull_herding\n"
-        "from pushpull.registry import Registry, default_registry\n"
+        "import pushpull.cli.main, pushpull.spec.models, pushpull.spec.compile, pushpull.targets.simulate, pushpull.testing, "
+        "pushpull.cli.plugins, pushpull_herding\n"
+        "from pushpull.spec.registry import Registry, default_registry\n"
         "assert default_registry.cache_info().currsize == 0\n"
         "r = Registry()\n"
         "assert not r.behaviors and not r.triggers\n"

@@ -6,9 +6,9 @@ import io
 
 import pytest
 
-from pushpull import progress as progress_mod
-from pushpull.cli import main
-from pushpull.progress import Progress, format_seconds
+from pushpull.cli.main import main
+from pushpull.outputs import progress as progress_mod
+from pushpull.outputs.progress import Progress, format_seconds
 
 
 class Terminal(io.StringIO):

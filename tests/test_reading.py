@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from pushpull.cli import main
+from pushpull.cli.main import main
 from pushpull.errors import MESSAGE_LIMIT, Problem, SpecError
-from pushpull.reading import read_bytes
-from pushpull.yamlio import MAX_DEPTH, load_text
+from pushpull.spec.reading import read_bytes
+from pushpull.spec.yamlio import MAX_DEPTH, load_text
 
 ROOT = Path(__file__).resolve().parent.parent
 

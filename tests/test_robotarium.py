@@ -15,18 +15,18 @@ import numpy as np
 import pytest
 import yaml
 
-from pushpull.bundle import modules
-from pushpull.cli import main
-from pushpull.compile import compile_team
+from pushpull.cli.main import main
 from pushpull.errors import SpecError
-from pushpull.program import load_program, program_data
-from pushpull.robotarium import drive
-from pushpull.robotarium.drive import Limits, RpsMissing, find_rps, go_to, limit_unicycle
-from pushpull.robotarium.export import render
-from pushpull.robotarium.target import check_start, robotarium_target, start_poses
-from pushpull.runtime import Runtime
-from pushpull.sim import Simulator
-from pushpull.spec import load_scenario
+from pushpull.runtime.bundle import modules
+from pushpull.runtime.engine import Runtime
+from pushpull.runtime.program import load_program, program_data
+from pushpull.spec.compile import compile_team
+from pushpull.spec.models import load_scenario
+from pushpull.targets.robotarium import drive
+from pushpull.targets.robotarium.drive import Limits, RpsMissing, find_rps, go_to, limit_unicycle
+from pushpull.targets.robotarium.export import render
+from pushpull.targets.robotarium.target import check_start, robotarium_target, start_poses
+from pushpull.targets.simulator import Simulator
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios/robotarium.yaml"
@@ -546,12 +546,20 @@ def test_export_writes_a_self_contained_script(tmp_path):
 
 
 def test_carried_modules_import_only_what_the_robotarium_has(tmp_path):
-    from pushpull.robotarium.export import PROVIDED, ROOTS
+    from pushpull.targets.robotarium.export import PROVIDED, ROOTS
 
     carried = modules([*ROOTS, "pushpull.behaviors", "pushpull.triggers"], {"pushpull"}, PROVIDED)
     names = {m.name for m in carried}
-    assert {"pushpull.runtime", "pushpull.smallteam", "pushpull.behaviors.social"} <= names
-    assert not names & {"pushpull.spec", "pushpull.compile", "pushpull.parammodels"}
+    assert {
+        "pushpull.runtime.engine",
+        "pushpull.runtime.smallteam",
+        "pushpull.behaviors.social",
+    } <= names
+    assert not names & {
+        "pushpull.spec.models",
+        "pushpull.spec.compile",
+        "pushpull.spec.parammodels",
+    }
     for m in carried:
         assert "pydantic" not in _imports(m.source), m.name
 
@@ -580,7 +588,7 @@ def _load_script(path: Path) -> dict:
 
 def test_exported_script_matches_the_target_in_process(tmp_path):
     """The script's own experiment, in this process's rps, runs as the pushpull target does."""
-    from pushpull.traceplot import Trace
+    from pushpull.views.traceplot import Trace
 
     scenario = load_scenario(SCENARIO)
     files = render(scenario, steps=150)
@@ -653,7 +661,7 @@ def test_a_class_that_cannot_travel_is_refused_at_its_line(monkeypatch):
 
     from pushpull.behaviors import Repel
     from pushpull.errors import SpecError
-    from pushpull.robotarium import export
+    from pushpull.targets.robotarium import export
 
     class LegacyParams(BaseModel):
         model_config = ConfigDict(extra="forbid")

@@ -14,8 +14,8 @@ from pathlib import Path
 import pytest
 from rps_envs import clean_env, rps_path, simulator_python
 
-from pushpull.robotarium import drive
-from pushpull.tracecompare import compare, load_run
+from pushpull.cli.tracecompare import compare, load_run
+from pushpull.targets.robotarium import drive
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios/robotarium.yaml"

@@ -7,12 +7,12 @@ import tracemalloc
 import numpy as np
 import pytest
 
-from pushpull import neighbors
-from pushpull.compile import compile_team
-from pushpull.run import scenario_with_mission, simulate
-from pushpull.runtime import Runtime
-from pushpull.sim import Simulator
-from pushpull.spec import load_scenario
+from pushpull.runtime import neighbors
+from pushpull.runtime.engine import Runtime
+from pushpull.spec.compile import compile_team
+from pushpull.spec.models import load_scenario
+from pushpull.targets.simulate import scenario_with_mission, simulate
+from pushpull.targets.simulator import Simulator
 
 
 @pytest.fixture

@@ -1,4 +1,4 @@
-"""The small-team path (pushpull/smallteam.py) gives the numpy path's numbers, bit for bit, on
+"""The small-team path (pushpull/runtime/smallteam.py) gives the numpy path's numbers, bit for bit, on
 every shipped mission, scenario and option, and steps aside wherever it does not apply."""
 
 from __future__ import annotations
@@ -11,17 +11,17 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from pushpull import smallteam
 from pushpull.behaviors import BUILTIN_BEHAVIORS, Repel
 from pushpull.behaviors.base import Behavior, has_kernel
-from pushpull.cli import main
-from pushpull.compile import compile_team
+from pushpull.cli.main import main
 from pushpull.experiment.spec import load_experiment
 from pushpull.parameters import param
-from pushpull.reference import REFERENCE_ENV
-from pushpull.runtime import Runtime
-from pushpull.sim import Simulator
-from pushpull.spec import load_scenario
+from pushpull.runtime import smallteam
+from pushpull.runtime.engine import Runtime
+from pushpull.runtime.reference import REFERENCE_ENV
+from pushpull.spec.compile import compile_team
+from pushpull.spec.models import load_scenario
+from pushpull.targets.simulator import Simulator
 from pushpull.testing import ConformanceError, check_behavior, check_trigger
 from pushpull.triggers import BUILTIN_TRIGGERS
 
@@ -304,7 +304,7 @@ def test_mission_run_files_are_the_same_on_both_paths(root, tmp_path, monkeypatc
 
 
 def test_a_non_finite_behaviour_is_named(root, monkeypatch):
-    from pushpull.runtime import BehaviorFailure
+    from pushpull.runtime.engine import BehaviorFailure
 
     scenario = load_scenario(root / "scenarios" / "default.yaml")
 

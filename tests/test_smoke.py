@@ -1,7 +1,7 @@
 """The default scenario runs end to end and its files validate."""
 
-from pushpull.cli import main
-from pushpull.run import scenario_with_mission, simulate
+from pushpull.cli.main import main
+from pushpull.targets.simulate import scenario_with_mission, simulate
 
 
 def test_default_scenario_brings_all_marks_in(root):

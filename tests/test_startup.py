@@ -28,7 +28,7 @@ def _imported_by(argv: list[str]) -> set[str]:
     """The top modules (and numpy.f2py) in sys.modules after `pushpull ARGV` runs."""
     code = (
         "import contextlib, io, json, sys\n"
-        "from pushpull.cli import main\n"
+        "from pushpull.cli.main import main\n"
         "with contextlib.redirect_stdout(io.StringIO()):\n"
         "    try:\n"
         f"        main({argv!r})\n"
@@ -44,26 +44,26 @@ def _imported_by(argv: list[str]) -> set[str]:
 
 def test_help_imports_neither_numpy_nor_pydantic():
     mods = _imported_by(["--help"])
-    assert "pushpull.cli" in mods
+    assert "pushpull.cli.main" in mods
     assert not {"numpy", "pydantic.main", "yaml", *HEAVY} & mods
 
 
 def test_mission_validate_imports_no_library_it_does_not_use():
     mods = _imported_by(["mission", "validate", "missions/mark.yaml"])
-    assert {"pushpull.spec", "numpy", "yaml"} <= mods
+    assert {"pushpull.spec.models", "numpy", "yaml"} <= mods
     assert not set(HEAVY) & mods
-    assert "pushpull.compile" not in mods  # a mission alone is not compiled
+    assert "pushpull.spec.compile" not in mods  # a mission alone is not compiled
 
 
 def test_builtin_behaviours_are_checked_without_the_world(monkeypatch):
     # The example plugin imports pushpull.world itself; pushpull's own behaviours do not.
     monkeypatch.setenv("PUSHPULL_DISABLE_PLUGINS", "pushpull-herding")
     mods = _imported_by(["mission", "validate", "missions/mark.yaml"])
-    assert not {"pushpull.compile", "pushpull.world", "pushpull.neighbors"} & mods
+    assert not {"pushpull.spec.compile", "pushpull.world", "pushpull.runtime.neighbors"} & mods
 
 
 def test_scenario_validate_imports_no_library_it_does_not_use():
     # The paper's world has no obstacle: no connected parts to label (scipy.ndimage).
     mods = _imported_by(["scenario", "validate", "scenarios/default.yaml"])
-    assert "pushpull.compile" in mods
+    assert "pushpull.spec.compile" in mods
     assert not set(HEAVY) & mods

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from pushpull.cli import main
+from pushpull.cli.main import main
 from pushpull.experiment.runner import make_plan
 from pushpull.experiment.spec import load_experiment
 from pushpull.experiment.store import REJECTED, TrialStore

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pushpull.cli import main
-from pushpull.tracecompare import load_run
+from pushpull.cli.main import main
+from pushpull.cli.tracecompare import load_run
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios/robotarium.yaml"

@@ -10,8 +10,8 @@ import pytest
 from matplotlib.colors import to_hex
 from test_animate import STEPS, expected_colors, known_trace
 
-from pushpull.cli import main
-from pushpull.traceplot import Trace, plot_trace, state_runs
+from pushpull.cli.main import main
+from pushpull.views.traceplot import Trace, plot_trace, state_runs
 
 
 def write_run_folder(folder, trace: Trace):
@@ -42,7 +42,7 @@ def test_a_run_folder_reads_back_as_the_trace(tmp_path):
 
 
 def test_a_recorded_run_reads_back_as_it_ran(root, tmp_path):
-    from pushpull.run import scenario_with_mission, simulate
+    from pushpull.targets.simulate import scenario_with_mission, simulate
 
     scenario = scenario_with_mission(root / "missions/mark.yaml", None)
     team, result = simulate(scenario, steps=80, record=True)

@@ -7,7 +7,7 @@ import pytest
 from helpers import make_world, percepts
 
 from pushpull.behaviors import BindError
-from pushpull.parammodels import validate_params
+from pushpull.spec.parammodels import validate_params
 from pushpull.triggers import (
     After,
     AllInRegion,
@@ -166,8 +166,8 @@ def test_transitions_fire_in_file_order_once_per_step(write):
     write("still.yaml", "assemblage: Still\nbehaviors: []\n")
     write("mark.yaml", MISSION)
     sc = write("scenario.yaml", SCENARIO)
-    from pushpull.run import simulate
-    from pushpull.spec import load_scenario
+    from pushpull.spec.models import load_scenario
+    from pushpull.targets.simulate import simulate
 
     # A -> B (after 3) is listed before A -> C (after 0) but cannot fire at first, so A -> C wins
     # at step 0 and the agent never visits B.
@@ -180,8 +180,8 @@ def test_time_in_state_resets_on_each_transition(write):
     write("still.yaml", "assemblage: Still\nbehaviors: []\n")
     write("mark.yaml", MISSION.replace("after: {steps: 0}", "after: {steps: 99}"))
     sc = write("scenario.yaml", SCENARIO)
-    from pushpull.run import simulate
-    from pushpull.spec import load_scenario
+    from pushpull.spec.models import load_scenario
+    from pushpull.targets.simulate import simulate
 
     _, result = simulate(load_scenario(sc), steps=8, record=True)
     seq = [result.state_names[s].split(".")[1] for s in result.trace_state[:, 0, 0]]
@@ -339,8 +339,8 @@ def test_chance_is_per_trial_and_leaves_the_other_streams_alone(write):
     write("still.yaml", "assemblage: Still\nbehaviors: [{behavior: Wander}]\n")
     write("mark.yaml", CHANCE_MISSION)
     sc = write("scenario.yaml", SCENARIO)
-    from pushpull.run import simulate
-    from pushpull.spec import load_scenario
+    from pushpull.spec.models import load_scenario
+    from pushpull.targets.simulate import simulate
 
     scenario = load_scenario(sc)
     _, three = simulate(scenario, trials=3, steps=40, record=True)
@@ -356,8 +356,8 @@ def test_chance_is_per_trial_and_leaves_the_other_streams_alone(write):
 def test_two_chance_triggers_draw_different_numbers(write):
     write("still.yaml", "assemblage: Still\nbehaviors: []\n")
     write("mark.yaml", CHANCE_MISSION)
-    from pushpull.compile import compile_team
-    from pushpull.spec import load_scenario
+    from pushpull.spec.compile import compile_team
+    from pushpull.spec.models import load_scenario
 
     team = compile_team(load_scenario(write("scenario.yaml", SCENARIO)))
     assert team.draws == 2

@@ -7,7 +7,7 @@ import shutil
 
 import pytest
 
-from pushpull.cli import main
+from pushpull.cli.main import main
 
 GOOD_MARK = """\
 role: mark

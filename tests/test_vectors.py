@@ -10,13 +10,13 @@ import pytest
 import yaml
 from helpers import FOLLOW_SHILL_TERMS
 
-from pushpull.cli import main
-from pushpull.cliargs import robot_list
-from pushpull.output import write_run
-from pushpull.run import scenario_with_mission, simulate, summarize
-from pushpull.runtime import to_velocity
-from pushpull.traceplot import Trace
-from pushpull.vectors import Vectors
+from pushpull.cli.args import robot_list
+from pushpull.cli.main import main
+from pushpull.outputs.files import write_run
+from pushpull.outputs.vectors import Vectors
+from pushpull.runtime.engine import to_velocity
+from pushpull.targets.simulate import scenario_with_mission, simulate, summarize
+from pushpull.views.traceplot import Trace
 
 ROOT = Path(__file__).resolve().parent.parent
 MARK = ROOT / "missions" / "mark.yaml"
@@ -179,8 +179,8 @@ def test_mission_run_records_vectors_by_default_and_checks_the_robots(tmp_path, 
 def test_trace_plot_vectors_draws_a_following_marks_terms(tmp_path, capsys):
     from matplotlib.colors import to_hex
 
-    from pushpull.vectorplot import choose_steps, plot_vectors
-    from pushpull.vectors import SUM_COLOR, term_colors
+    from pushpull.outputs.vectors import SUM_COLOR, term_colors
+    from pushpull.views.vectorplot import choose_steps, plot_vectors
 
     team, result = default_run(tuple(range(6)))
     write_run(tmp_path, summarize(team, result), team, result)
@@ -267,8 +267,8 @@ def test_trace_plot_vectors_names_the_fix_when_nothing_was_recorded(tmp_path, ca
 
 
 def test_a_run_folder_replays_with_its_vectors_and_its_fsas(tmp_path, capsys):
-    from pushpull.replay import fsa_svgs, replay_data
-    from pushpull.style import default_style
+    from pushpull.views.replay import fsa_svgs, replay_data
+    from pushpull.views.style import default_style
 
     out = tmp_path / "run"
     assert main(["mission", "run", str(MARK), "--steps", "80", "--out", str(out), "--quiet"]) == 0
@@ -319,7 +319,7 @@ def test_big_teams_record_no_vectors_unless_asked(tmp_path, capsys):
 
 
 def test_a_page_holds_the_vectors_of_as_many_robots_as_its_budget_allows(monkeypatch):
-    from pushpull import replay
+    from pushpull.views import replay
 
     team, result = default_run(tuple(range(6)))
     trace = Trace.from_run(team, result)

@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pushpull.compile import compile_team
 from pushpull.errors import SpecError
-from pushpull.sim import Simulator
-from pushpull.spec import load_scenario
+from pushpull.spec.compile import compile_team
+from pushpull.spec.models import load_scenario
+from pushpull.targets.simulator import Simulator
 
 ROOT = Path(__file__).resolve().parent.parent
 

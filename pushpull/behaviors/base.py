@@ -107,7 +107,7 @@ class Behavior(Bound[P]):
 
     # Optional, the scalar kernel: `def kernel(self, s: ScalarPercepts) -> list[Vec]`, the
     # same numbers as __call__ for one trial, one (x, y) per agent, on Python floats (see
-    # pushpull.scalarpercepts and docs/plugins.md). It serves only where the class that
+    # pushpull.runtime.scalarpercepts and docs/plugins.md). It serves only where the class that
     # defines __call__ defines it too (`has_kernel`), and check_behavior proves it equal.
 
 

@@ -11,7 +11,7 @@ from pushpull.behaviors.base import Behavior, noise_directions
 from pushpull.parameters import param
 
 if TYPE_CHECKING:  # annotations only: validation need not import the world
-    from pushpull.scalarpercepts import ScalarPercepts, Vec
+    from pushpull.runtime.scalarpercepts import ScalarPercepts, Vec
     from pushpull.world import Percepts
 
 

@@ -12,7 +12,7 @@ from pushpull.behaviors.base import EPS, Behavior, unit, unit_xy
 from pushpull.parameters import param
 
 if TYPE_CHECKING:  # annotations only: validation need not import the world
-    from pushpull.scalarpercepts import ScalarPercepts, Vec
+    from pushpull.runtime.scalarpercepts import ScalarPercepts, Vec
     from pushpull.world import Percepts
 
 

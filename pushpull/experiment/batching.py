@@ -3,7 +3,7 @@
 A batch advances all its trials with one Python-level step, so the fixed cost of a step (a few
 hundred small numpy calls for the paper's teams) is shared by every trial in it. Conditions
 whose scenarios differ only in their obstacles can share a batch: each trial then has its own
-obstacles (pushpull.obstacles), its own seed and index, and so its own numbers, bit for bit the
+obstacles (pushpull.runtime.obstacles), its own seed and index, and so its own numbers, bit for bit the
 ones it has alone (tests/test_experiment_batching.py). Conditions that differ in anything else
 (team sizes, parameters, step limits) run in batches of their own.
 
@@ -12,7 +12,7 @@ worlds, gives the time of one step of B trials of N robots as
 `STEP_FIXED_S + STEP_PAIR_S * B * N**2` (the dense neighbour arrays are B x N x N). A batch is
 made as large as the cost model says is still worth it, `MAX_FIXED_SHARE` of the step at most
 being fixed cost, within the dense path's limit (larger batches would go to the KD-tree path,
-slower for small teams) and the memory there is (pushpull.admission's estimate of a trial); and
+slower for small teams) and the memory there is (pushpull.spec.admission's estimate of a trial); and
 batches are split again while there are fewer than two per worker, so that every worker has
 work until the end.
 """
@@ -23,9 +23,9 @@ import json
 import math
 from dataclasses import dataclass
 
-from pushpull.compile import Team
 from pushpull.experiment.grid import Condition
-from pushpull.neighbors import DENSE_MAX_AGENTS, DENSE_MAX_ENTRIES
+from pushpull.runtime.neighbors import DENSE_MAX_AGENTS, DENSE_MAX_ENTRIES
+from pushpull.spec.compile import Team
 
 #: Cost model of one step (seconds of processor time), fitted by benchmarks/batch_cost.py.
 STEP_FIXED_S = 4.0e-4

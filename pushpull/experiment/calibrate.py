@@ -46,7 +46,7 @@ from pushpull.experiment.spec import (
 )
 from pushpull.experiment.store import StoreError
 from pushpull.experiment.verdict import Verdict, verdict
-from pushpull.output import write_atomic
+from pushpull.outputs.files import write_atomic
 
 MANIFEST = "calibration.json"
 HISTORY = "history.csv"

@@ -7,7 +7,7 @@ worker writes the files into a temporary folder once, loads the experiment from 
 own pushpull, and runs the trials as one batch. A worker thus needs only `pip install pushpull-robotics`
 (with the `cluster` extra for Dask), not the experiment's files.
 
-A trial's row depends only on its condition's seed and its index (see pushpull/seeding.py), so
+A trial's row depends only on its condition's seed and its index (see pushpull/runtime/seeding.py), so
 a condition may be split into chunks of trials. Rows are written by the client, through the
 runner's store, only when a task's result arrives: a task lost with its worker is run again by
 Dask (`retries`), and nothing is written twice.
@@ -26,7 +26,7 @@ from typing import Any
 from pushpull.errors import PushpullError, clip
 from pushpull.experiment.runner import ConditionFailed, Plan, run_condition
 from pushpull.experiment.spec import Experiment, load_experiment
-from pushpull.reading import read_text
+from pushpull.spec.reading import read_text
 
 #: Environment variable naming the scheduler when --scheduler is not given.
 ENV = "PUSHPULL_SCHEDULER"

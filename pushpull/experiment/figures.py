@@ -13,7 +13,7 @@ from matplotlib.figure import Figure
 from pushpull.experiment import stats
 from pushpull.experiment.analysis import OBSTACLES, TEAMS_WITH_SHILLS, Analysis, Run
 from pushpull.experiment.published import Published
-from pushpull.output import write_atomic
+from pushpull.outputs.files import write_atomic
 
 TEAMS = (*TEAMS_WITH_SHILLS, "1P")
 FORMATS = ("png", "svg")

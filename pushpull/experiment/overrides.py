@@ -25,12 +25,12 @@ from typing import Any
 from pydantic import BaseModel
 
 from pushpull.errors import Problem, did_you_mean
-from pushpull.parammodels import params_model
-from pushpull.reading import read_bytes
-from pushpull.registry import Registry, UnknownName
-from pushpull.spec import AssemblageSpec, MissionSpec, Origin, ScenarioSpec
+from pushpull.spec.models import AssemblageSpec, MissionSpec, Origin, ScenarioSpec
+from pushpull.spec.parammodels import params_model
+from pushpull.spec.reading import read_bytes
+from pushpull.spec.registry import Registry, UnknownName
+from pushpull.spec.yamlio import Located
 from pushpull.triggers import COMBINATORS
-from pushpull.yamlio import Located
 
 KINDS = {"scenario": ScenarioSpec, "mission": MissionSpec, "assemblage": AssemblageSpec}
 PREFIXES = {"missions": "mission", "assemblages": "assemblage"}
@@ -278,7 +278,7 @@ def apply(
 
 
 class SettingsHook:
-    """The loaders' hook (`pushpull.spec.DocHook`) that applies an experiment's settings.
+    """The loaders' hook (`pushpull.spec.models.DocHook`) that applies an experiment's settings.
 
     It also records every file it is shown (for the run's fingerprint) and which settings found
     their mission or assemblage, so that `unused` can report the ones that named nothing.

@@ -8,8 +8,8 @@ from importlib import resources
 from pydantic import BaseModel, ConfigDict, Field
 
 from pushpull.errors import SpecError
-from pushpull.spec import Origin, validate
-from pushpull.yamlio import load_text
+from pushpull.spec.models import Origin, validate
+from pushpull.spec.yamlio import load_text
 
 _STRICT = ConfigDict(extra="forbid", strict=True, populate_by_name=True)
 

@@ -1,7 +1,7 @@
 """`experiment run --record-trials K`: the first K trials of each condition as MCAP files.
 
 A trial's numbers depend only on its condition's seed and its index, not on the batch it runs
-in (pushpull/seeding.py), so recording runs those trials again, one condition at a time, with
+in (pushpull/runtime/seeding.py), so recording runs those trials again, one condition at a time, with
 every step kept; the recording is the trial trials.csv reports. The results folder holds one
 experiment (its run.json says which), so a recording already there is that trial's: it is
 kept, never written again, and a run stopped while recording finishes the rest when run again.
@@ -11,12 +11,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pushpull.mcapfile import write_mcap
-from pushpull.progress import Progress
-from pushpull.run import simulate
-from pushpull.style import default_style
-from pushpull.traceplot import Trace
-from pushpull.vectors import DEFAULT_ROBOTS
+from pushpull.outputs.mcap import write_mcap
+from pushpull.outputs.progress import Progress
+from pushpull.outputs.vectors import DEFAULT_ROBOTS
+from pushpull.targets.simulate import simulate
+from pushpull.views.style import default_style
+from pushpull.views.traceplot import Trace
 
 
 def recording_name(condition: int, trial: int) -> str:

@@ -29,7 +29,7 @@ from pushpull.experiment.figures import (
 )
 from pushpull.experiment.published import Published, published
 from pushpull.experiment.verdict import CELLS, FINDINGS, MIN_TRIALS, Verdict, verdict
-from pushpull.output import write_atomic
+from pushpull.outputs.files import write_atomic
 
 
 @dataclass

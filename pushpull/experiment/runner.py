@@ -24,9 +24,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any, TextIO
 
-from pushpull import DISTRIBUTION, admission
-from pushpull.admission import HEADROOM, ROW, Estimate, admit, estimate_run
-from pushpull.compile import compile_team, obstacles_of
+from pushpull import DISTRIBUTION
 from pushpull.errors import PushpullError, SpecError
 from pushpull.experiment.batching import Batch, batch_key, plan_batches
 from pushpull.experiment.grid import Condition
@@ -38,12 +36,15 @@ from pushpull.experiment.spec import (
     load_experiment,
 )
 from pushpull.experiment.store import FORMAT, TrialStore
-from pushpull.obstacles import Obstacles
-from pushpull.progress import Progress
-from pushpull.run import simulate
-from pushpull.runtime import RunResult, Runtime
-from pushpull.sim import Simulator
-from pushpull.spec import ScenarioSpec
+from pushpull.outputs.progress import Progress
+from pushpull.runtime.engine import RunResult, Runtime
+from pushpull.runtime.obstacles import Obstacles
+from pushpull.spec import admission
+from pushpull.spec.admission import HEADROOM, ROW, Estimate, admit, estimate_run
+from pushpull.spec.compile import compile_team, obstacles_of
+from pushpull.spec.models import ScenarioSpec
+from pushpull.targets.simulate import simulate
+from pushpull.targets.simulator import Simulator
 
 
 class ConditionFailed(PushpullError):

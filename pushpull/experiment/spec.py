@@ -15,14 +15,14 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints
 
-from pushpull.compile import compile_team
 from pushpull.errors import Problem, SpecError
 from pushpull.experiment.grid import Condition, Level, condition_seed, expand
 from pushpull.experiment.overrides import Setting, SettingsHook, parse_setting
-from pushpull.reading import resolved
-from pushpull.registry import Registry, default_registry
-from pushpull.spec import Origin, Scenario, load_scenario, validate
-from pushpull.yamlio import Located, load_document, required_fields
+from pushpull.spec.compile import compile_team
+from pushpull.spec.models import Origin, Scenario, load_scenario, validate
+from pushpull.spec.reading import resolved
+from pushpull.spec.registry import Registry, default_registry
+from pushpull.spec.yamlio import Located, load_document, required_fields
 
 _STRICT = ConfigDict(extra="forbid", strict=True)
 

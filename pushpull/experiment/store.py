@@ -27,8 +27,8 @@ from pathlib import Path
 from typing import Any
 
 from pushpull.errors import PushpullError, SpecError, clip
-from pushpull.output import write_atomic
-from pushpull.reading import DATA_LIMIT, DOCUMENT_LIMIT, load_json, read_bytes
+from pushpull.outputs.files import write_atomic
+from pushpull.spec.reading import DATA_LIMIT, DOCUMENT_LIMIT, load_json, read_bytes
 
 MANIFEST = "run.json"
 TRIALS = "trials.csv"

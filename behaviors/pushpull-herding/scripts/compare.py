@@ -3,7 +3,7 @@
 The world is pushpull's scenarios/default.yaml (the paper's arena, regions, motion and
 placements) with 12 marks and each variant's missions. For each obstacle (none, small, large),
 shill count (1, 2) and team variant, run 20 trials of 2000 steps in one batch with
-pushpull.run.simulate and report the proportion of the 12 marks in the goal at the end (mean,
+pushpull.targets.simulate.simulate and report the proportion of the 12 marks in the goal at the end (mean,
 median, standard deviation), how many trials brought all 12 in, and the share of the
 shepherd's time spent collecting.
 
@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pushpull.run import simulate
-from pushpull.spec import Circle, load_scenario
+from pushpull.spec.models import Circle, load_scenario
+from pushpull.targets.simulate import simulate
 
 HERE = Path(__file__).resolve().parent.parent
 CORE = HERE.parent.parent

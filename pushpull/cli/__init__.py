@@ -1,0 +1,2 @@
+"""The `pushpull` command: its subcommands, their arguments, and the one place errors are
+printed (`main.main`)."""

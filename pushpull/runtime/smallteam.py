@@ -1,0 +1,234 @@
+"""The small-team path: one trial of a few robots stepped in plain Python floats.
+
+For one trial of a handful of robots every array of the numpy path holds a few dozen numbers,
+so a step costs what numpy charges per call (a microsecond or so, a few hundred calls a step),
+not the arithmetic. Here the step runs on Python floats: each behaviour's and trigger's own
+scalar kernel (`kernel`, beside its `__call__` in its class; see docs/plugins.md) on
+`ScalarPercepts`, and the runtime's rules (first matching transition, gain-weighted sums,
+`to_velocity`) written for lists here. A behaviour or trigger without a kernel is computed by
+its `__call__` and its result read back.
+
+**The numbers are the numpy path's, bit for bit.** Python floats are IEEE doubles like numpy's
+float64, and +, -, *, / and math.sqrt round the same way as numpy's elementwise operations;
+`pushpull.testing.check_behavior` and `check_trigger` prove each kernel equal to its
+`__call__` over random scenes, and tests/test_smallteam.py runs every shipped mission on both
+paths. Runs this path does not take: several trials at once, asynchronous updates, the KD-tree
+neighbour method, per-trial obstacles, more than `MAX_AGENTS` robots (`applies`).
+`PUSHPULL_REFERENCE=1` in the environment, or `Runtime(..., small=False)`, runs the numpy path.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from pushpull.behaviors.base import Behavior, area_xy, has_kernel, indices, noise_directions
+from pushpull.runtime.scalarpercepts import ScalarPercepts, sight_of
+from pushpull.triggers import Trigger, holds, inside_xy
+from pushpull.world import World
+
+#: The most robots a trial may have for this path: from about 30 on, pair-by-pair Python costs
+#: more than the numpy path's calls (docs/performance.md).
+MAX_AGENTS = 24
+
+
+def applies(n_agents: int, batch: int, method: str, asynchronous: bool, world: World) -> bool:
+    """Whether a run may take this path."""
+    return (
+        batch == 1
+        and n_agents <= MAX_AGENTS
+        and method == "dense"
+        and not asynchronous
+        and not world.obstacles(1).varies
+    )
+
+
+class SmallTeam:
+    """The runtime's step on Python floats (see the module docstring)."""
+
+    def __init__(self, runtime):
+        self.runtime = runtime
+        self.team = runtime.team
+        self.n = self.team.world.n_agents
+        motion = runtime.motion
+        self._motion = (motion.mode == "normalize", motion.speed, motion.max_speed)
+        self._block = None
+        self._fresh = None
+
+    def reset(self) -> None:
+        """Find each behaviour's kernel and lay out the roles' tables (before a run)."""
+        self._roles = [
+            (
+                k,
+                role.agents.start,
+                role.agents.stop,
+                role.first_state,
+                role.assemblage_of_state.tolist(),
+            )
+            for k, role in enumerate(self.team.roles)
+            if role.agents.stop > role.agents.start
+        ]
+        self._plans = [
+            [
+                (a, [(g, b, has_kernel(type(b))) for g, b in active], stateful, columns)
+                for a, ((active, stateful), columns) in enumerate(zip(terms, cols, strict=True))
+            ]
+            for terms, cols in zip(self.runtime._terms, self.runtime._columns, strict=True)
+        ]
+        self._transitions = [
+            (
+                role.agents.start,
+                role.agents.stop,
+                [(k, t.source, t.target, t.trigger) for k, t in enumerate(role.transitions)],
+            )
+            for role in self.team.roles
+            if role.transitions
+        ]
+        self._cache: dict[tuple, list] = {}
+        self._sight = sight_of(self.team.world)
+        meas, region = self.team.measure_agents, self.team.measure_region
+        self._measured = indices(meas, self.n), area_xy(region)
+        self._block = self._fresh = None
+
+    def _directions(self, step: int) -> list:
+        """This step's noise directions: for a new block of noise, all of its directions at
+        once (one numpy call instead of one a step)."""
+        rt = self.runtime
+        if rt._noise is not self._block:
+            self._block = rt._noise
+            self._fresh = noise_directions(self._block)
+        return self._fresh[step % rt._block, 0].tolist()  # type: ignore[no-any-return]
+
+    def sense(self, pos, state, urging, time_in, noise_, step, uniform) -> ScalarPercepts:
+        """The step's percepts (`noise_` is the runtime's noise for this step)."""
+        return ScalarPercepts(
+            pos,
+            self.team.world,
+            state,
+            urging,
+            time_in,
+            noise_,
+            step,
+            uniform,
+            self._sight,
+            self._directions,
+        )
+
+    def inside(self, s: ScalarPercepts) -> int:
+        """How many measured robots are in the measured region (as the runtime counts)."""
+        return sum(inside_xy(s, *self._measured))
+
+    def holds(self, trig: Trigger, s: ScalarPercepts) -> list:
+        """[n] bool of `trig` for its agents (the one trial)."""
+        return holds(trig, s)
+
+    def transitions(self, s: ScalarPercepts, fired: np.ndarray | None) -> list | None:
+        """Runtime._transitions on Python values: the new states, None when none changed."""
+        cur = s.state
+        new = None
+        taken = [-1] * self.n if fired is not None else None
+        for lo, hi, transitions in self._transitions:
+            mine = cur[lo:hi]
+            moved = None
+            for k, source, target, trig in transitions:
+                if source not in mine or (moved is not None and all(moved)):
+                    if trig.stateful:  # keeps its history current
+                        self.holds(trig, s)
+                    continue
+                if moved is None:
+                    moved = [False] * (hi - lo)
+                at = [st == source and not m for st, m in zip(mine, moved, strict=True)]
+                if not any(at):
+                    if trig.stateful:
+                        self.holds(trig, s)
+                    continue
+                fire = self.holds(trig, s)
+                for i, (a, f) in enumerate(zip(at, fire, strict=True)):
+                    if a and f:
+                        if new is None:
+                            new = list(cur)
+                        new[lo + i] = target
+                        moved[i] = True
+                        if taken is not None:
+                            taken[lo + i] = k
+        if fired is not None:
+            fired[0] = taken
+        return new
+
+    def _compute(self, beh: Behavior, s: ScalarPercepts) -> list:
+        if has_kernel(type(beh)):
+            return beh.kernel(s)  # type: ignore[attr-defined, no-any-return]
+        return beh(s.percepts)[0].tolist()  # type: ignore[no-any-return]
+
+    def _plan(self, states: list) -> list:
+        """Per role: each assemblage's terms, stateful behaviours, recording columns and the
+        robots (offsets in the role) that run it, for these states (kept per states)."""
+        key = tuple(states)
+        found = self._cache.get(key)
+        if found is None:
+            found = []
+            for k, lo, hi, first, asm in self._roles:
+                which = [asm[st - first] for st in states[lo:hi]]
+                plan = [
+                    (terms, stateful, columns, [i for i, w in enumerate(which) if w == a])
+                    for a, terms, stateful, columns in self._plans[k]
+                ]
+                found.append((lo, plan))
+            if len(self._cache) > 4096:  # (a long run through many states: start again)
+                self._cache.clear()
+            self._cache[key] = found
+        return found
+
+    def vectors(self, s: ScalarPercepts, states: list) -> tuple[list, np.ndarray]:
+        """Runtime._vectors and to_velocity on Python values: each robot's summed vector, and
+        the [1, N, 2] velocities."""
+        rt = self.runtime
+        tap = rt._tap
+        out = [(0.0, 0.0)] * self.n
+        velocity = [(0.0, 0.0)] * self.n
+        normalize, speed, max_speed = self._motion
+        sqrt = math.sqrt
+        check = 0.0  # stays zero while every sum is finite
+        for lo, plan in self._plan(states):
+            done: dict[int, list] = {}
+            for terms, stateful, columns, rows in plan:
+                if not rows:
+                    for beh in stateful:  # nobody runs it: only keep its state current
+                        self._compute(beh, s)
+                    continue
+                vecs = []
+                for gain, beh, kernel in terms:
+                    vec = done.get(id(beh))
+                    if vec is None:
+                        vec = beh.kernel(s) if kernel else beh(s.percepts)[0].tolist()
+                        done[id(beh)] = vec
+                    vecs.append((gain, vec))
+                # gain * v is v itself for a gain of 1, as the numpy path's `vec if gain == 1`.
+                for i in rows:
+                    vx = vy = 0.0
+                    for gain, vec in vecs:
+                        v = vec[i]
+                        vx += gain * v[0]
+                        vy += gain * v[1]
+                    out[lo + i] = (vx, vy)
+                    check += vx * 0.0 + vy * 0.0
+                    # to_velocity
+                    norm = sqrt(vx * vx + vy * vy)
+                    safe = norm if norm > 0 else 1.0
+                    if normalize:
+                        scale = max_speed / safe if norm > 0 else 0.0
+                    else:
+                        scale = max_speed / (speed * safe) if speed * norm > max_speed else 1.0
+                        scale = scale * speed
+                    velocity[lo + i] = (vx * scale, vy * scale)
+                if tap is not None:  # recording: each term where this assemblage runs
+                    for i in rows:
+                        for (gain, vec), col in zip(vecs, columns, strict=True):
+                            tap[0, lo + i, col] = (gain * vec[i][0], gain * vec[i][1])
+        if check != 0.0:
+            from pushpull.runtime.engine import BehaviorFailure
+
+            rt._blame(s.percepts, np.array([states]))  # names the behaviour
+            raise BehaviorFailure(f"the summed vectors are not finite at step {s.step}")
+        return out, np.array(velocity).reshape(1, self.n, 2)

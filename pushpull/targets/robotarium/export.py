@@ -1,0 +1,193 @@
+"""`pushpull robotarium export`: a scenario as a self-contained Robotarium submission.
+
+The script written needs only what the Robotarium provides (numpy, scipy, matplotlib, cvxopt
+and rps): the compiled team travels as plain data (`pushpull.runtime.program`), and pushpull's own
+run-time modules, with the plugins' modules the missions use, travel as their sources
+(`pushpull.runtime.bundle`), so the Robotarium runs the code that runs in simulation.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import jinja2
+
+from pushpull.cli.tracecompare import RUN_FILE, RUN_FORMAT
+from pushpull.errors import Problem, SpecError
+from pushpull.outputs.files import write_atomic
+from pushpull.parameters import is_declaration
+from pushpull.runtime.bundle import Unbundlable, modules
+from pushpull.runtime.program import program_data
+from pushpull.spec.compile import Team, compile_team
+from pushpull.spec.models import Mission, Scenario, TriggerNode
+from pushpull.targets.robotarium.drive import Limits, startup_spacing
+from pushpull.targets.robotarium.target import (
+    BARRIER_GAIN,
+    SAFETY_RADIUS,
+    WHEEL_MARGIN,
+    check_start,
+    start_poses,
+    startup_seed,
+)
+from pushpull.targets.simulate import world_info
+
+TEMPLATES = Path(__file__).resolve().parents[2] / "templates" / "robotarium"
+#: The files an export writes into its folder.
+EXPORT_FILES = ("main.py", "README.md")
+#: What the Robotarium's servers provide besides the standard library (its libraries.txt).
+PROVIDED = {"numpy", "scipy", "matplotlib", "cvxopt", "rps", "yaml", "networkx", "jinja2"}
+#: The modules the script itself imports.
+ROOTS = [
+    "pushpull.runtime.program",
+    "pushpull.runtime.engine",
+    "pushpull.targets.interface",
+    "pushpull.targets.robotarium.drive",
+    "pushpull.targets.robotarium.robots",
+]
+
+
+def _classes(team: Team) -> list[type]:
+    """Every behaviour and trigger class the team binds."""
+    found: dict[type, None] = {}
+    for role in team.roles:
+        for asm in role.assemblages:
+            found.update((type(b), None) for b in asm.behaviors)
+        for t in role.transitions:
+            found.update((type(leaf), None) for leaf in t.trigger.leaves())
+    if team.stop_when is not None:
+        found.update((type(leaf), None) for leaf in team.stop_when.leaves())
+    return list(found)
+
+
+def _where(scenario: Scenario, cls: type) -> Problem:
+    """The first place a file names `cls` (an assemblage's behaviour, a mission's trigger)."""
+    name = getattr(cls, "name", cls.__name__)
+
+    def nodes(node: TriggerNode):
+        yield node
+        for child in node.children:
+            yield from nodes(child)
+
+    def search(mission: Mission) -> Problem | None:
+        for asm in mission.assemblages.values():
+            for term in asm.terms:
+                if term.use.behavior == name:
+                    return term.origin.problem("", ("behavior",))
+        for top in mission.triggers:
+            for node in nodes(top):
+                if node.name == name and node.params is not None:
+                    return node.origin.problem("", (name,), key=True)
+        for sub in mission.subs.values():
+            found = search(sub)
+            if found is not None:
+                return found
+        return None
+
+    for mission in scenario.missions.values():
+        found = search(mission)
+        if found is not None:
+            return found
+    return Problem(str(scenario.file), 0, 0, "")
+
+
+def _refuse(scenario: Scenario, cls: type, why: str) -> SpecError:
+    at = _where(scenario, cls)
+    return SpecError([Problem(at.file, at.line, at.col, why)])
+
+
+def _carried(scenario: Scenario, team: Team) -> list:
+    """The modules the script carries; a located error for a class that cannot travel."""
+    classes = _classes(team)
+    for cls in classes:
+        if not is_declaration(cls.Params):
+            raise _refuse(
+                scenario,
+                cls,
+                f"'{cls.name}' ({cls.__module__}) declares its parameters as a pydantic model, "
+                "which the Robotarium does not have: declare them as a dataclass of "
+                "pushpull.parameters.param fields to export it (docs/plugins.md)",
+            )
+    ours = {"pushpull"} | {cls.__module__.split(".")[0] for cls in classes}
+    roots = [*ROOTS, *(cls.__module__ for cls in classes)]
+    try:
+        return modules(roots, ours, PROVIDED)
+    except Unbundlable as exc:
+        owner = next((c for c in classes if c.__module__ == exc.module), classes[0])
+        raise _refuse(
+            scenario,
+            owner,
+            f"the exported script would need {exc.imported!r} (imported by {exc.module}), "
+            "which the Robotarium does not provide (it has numpy, scipy, matplotlib, cvxopt, "
+            "PyYAML, networkx and Jinja2)",
+        ) from None
+
+
+def _literal(value: Any) -> str:
+    """A Python string literal holding `value` as JSON (the script json.loads it)."""
+    return repr(json.dumps(value, sort_keys=False))
+
+
+def render(scenario: Scenario, seed: int | None = None, steps: int | None = None) -> dict[str, str]:
+    """The files of a submission, by name: main.py and README.md."""
+    team = compile_team(scenario)
+    spec = scenario.spec
+    seed = spec.seed if seed is None else seed
+    steps = spec.steps if steps is None else steps
+    poses = start_poses(scenario, team.world, seed)
+    limits = Limits()
+    # The Robotarium runs rps 2.x, whose start-up phase must reach the starts.
+    check_start(scenario, team.world, poses, limits, SAFETY_RADIUS, startup_spacing())
+    carried = _carried(scenario, team)
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(TEMPLATES)),
+        undefined=jinja2.StrictUndefined,
+        keep_trailing_newline=True,
+    )
+    team_line = ", ".join(f"{r.agents.stop - r.agents.start} {r.name}" for r in team.roles)
+    context = {
+        "name": spec.name,
+        "description": spec.description,
+        "scenario_file": str(scenario.file),
+        "seed": seed,
+        "steps": steps,
+        "n_agents": team.world.n_agents,
+        "team_line": team_line,
+        "seconds": math.ceil(steps * limits.time_step),
+        "program": _literal(program_data(team)),
+        "world": _literal(world_info(team)),
+        "scenario": _literal(spec.name),
+        "measure": _literal({"role": spec.measure.role, "region": spec.measure.region}),
+        "modules": "{\n"
+        + "".join(f"    {m.name!r}: ({m.package!r}, {m.source!r}),\n" for m in carried)
+        + "}",
+        "data_file": RUN_FILE,  # what the exported script writes: declare it as a data file
+        "data_file_literal": repr(RUN_FILE),
+        "run_format": RUN_FORMAT,
+        "startup_spacing": f"{startup_spacing():.2f}",
+        "n_marks": team.measure_agents.stop - team.measure_agents.start,
+        "poses": _literal(poses.tolist()),  # JSON keeps every bit of each float
+        "startup_seed": startup_seed(seed),
+        "safety_radius": SAFETY_RADIUS,
+        "barrier_gain": BARRIER_GAIN,
+        "wheel_margin": WHEEL_MARGIN,
+    }
+    main, readme = EXPORT_FILES
+    return {
+        main: env.get_template("main.py.j2").render(**context),
+        readme: env.get_template("README.md.j2").render(**context),
+    }
+
+
+def export(
+    scenario: Scenario, out: Path, seed: int | None = None, steps: int | None = None
+) -> list[Path]:
+    """Write main.py and README.md into `out`; return their paths."""
+    written = []
+    for name, text in render(scenario, seed, steps).items():
+        path = Path(out) / name
+        write_atomic(path, text.encode())
+        written.append(path)
+    return written
