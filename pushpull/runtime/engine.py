@@ -7,35 +7,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pushpull.behaviors.base import Behavior
-from pushpull.errors import PushpullError
+from pushpull.runtime.failures import BehaviorFailure, blame
 from pushpull.runtime.neighbors import choose
 from pushpull.runtime.reference import reference_forced
-from pushpull.runtime.seeding import NOISE, ORDER, TRIGGERS, trial_rng, trial_seeds
+from pushpull.runtime.seeding import Streams, trial_seeds
 from pushpull.runtime.smallteam import SmallTeam, applies
 from pushpull.runtime.team import Motion, Team
+from pushpull.runtime.terms import TermPlan
 from pushpull.targets.interface import Target
 from pushpull.world import Percepts
 
-NOISE_BLOCK = 256  # steps of noise drawn at once per trial (does not change the numbers)
-NOISE_FLOATS = 1 << 19  # ... but at most this many numbers at once (4 MiB)
+__all__ = ["BehaviorFailure", "RunResult", "Runtime", "to_velocity"]
 
 
 def _any(mask: np.ndarray) -> bool:
     """mask.any(), without the Python-level wrapper (called several times a step)."""
     return bool(np.logical_or.reduce(mask, axis=None))
-
-
-def _identity(beh: Behavior) -> tuple:
-    """What a stateless behaviour's output depends on: its class, parameters and agents."""
-    a = beh.agents
-    return (type(beh), a.start, a.stop, a.step, repr(beh.params))
-
-
-class BehaviorFailure(PushpullError, RuntimeError):
-    """A behaviour returned NaN or infinite values, or the wrong shape."""
-
-    exit_code = 1
 
 
 def to_velocity(vector: np.ndarray, motion: Motion) -> np.ndarray:
@@ -79,6 +66,75 @@ class RunResult:
     trace_fired: np.ndarray | None = None
 
 
+class _Recorder:
+    """What a run keeps of its steps: positions, states and transitions (`record`), the
+    chosen robots' behaviour vectors (`chosen`), and the live view's call (`watch`)."""
+
+    def __init__(self, b: int, n: int, chosen, n_columns: int, record: bool, watch) -> None:
+        self.record, self.chosen, self.watch = record, chosen, watch
+        #: [B, N, K, 2] this step's weighted terms, filled by the step when vectors are kept.
+        self.tap = None if chosen is None else np.zeros((b, n, n_columns, 2))
+        #: [B, N] this step's transition indices, filled by the step when they are kept.
+        self.fired = np.full((b, n), -1, dtype=np.int16) if record or watch is not None else None
+        self.none_fired = np.full((b, n), -1, dtype=np.int16)
+        self._shape = (b, 0 if chosen is None else len(chosen), n_columns)
+        self.pos: list[np.ndarray] = []
+        self.state: list[np.ndarray] = []
+        self.fired_at: list[np.ndarray] = []
+        self.terms: list[np.ndarray] = []
+        self.total: list[np.ndarray] = []
+
+    def positions(self, pos: np.ndarray) -> None:
+        if self.record:
+            self.pos.append(pos.astype(np.float32))
+
+    def states(self, state: np.ndarray, fired: np.ndarray | None) -> None:
+        if self.record:
+            assert fired is not None  # kept whenever a run records
+            self.state.append(state.astype(np.int16))
+            self.fired_at.append(fired.copy())
+
+    def vectors(self, summed, active: np.ndarray) -> None:
+        """This step's terms (from `tap`) and sums ([B, N, 2], or the scalar path's list of
+        pairs) of the chosen robots, zero where stopped."""
+        if self.chosen is None:
+            return
+        assert self.tap is not None
+        summed = np.asarray(summed, dtype=float).reshape(self.tap.shape[0], -1, 2)
+        keep = active[:, None, None]
+        self.terms.append(
+            np.where(keep[..., None], self.tap[:, self.chosen], 0.0).astype(np.float32)
+        )
+        self.total.append(np.where(keep, summed[:, self.chosen], 0.0).astype(np.float32))
+        self.tap[:] = 0.0
+
+    def last(self, t: int, pos: np.ndarray, state: np.ndarray) -> None:
+        """The last step: positions were kept; no transition and no motion."""
+        self.states(state, self.none_fired)
+        if self.chosen is not None:
+            b, r, k = self._shape
+            self.terms.append(np.zeros((b, r, k, 2), np.float32))
+            self.total.append(np.zeros((b, r, 2), np.float32))
+        self.watched(t, pos, state, self.none_fired)
+
+    def watched(self, t: int, pos: np.ndarray, state: np.ndarray, fired) -> None:
+        if self.watch is not None:
+            last = (self.terms[-1], self.total[-1]) if self.chosen is not None else (None, None)
+            self.watch(t, pos, state, fired, *last)
+
+    def traces(self) -> dict:
+        """The RunResult fields of what was kept."""
+        chosen, record = self.chosen, self.record
+        return {
+            "trace_pos": np.stack(self.pos) if record else None,
+            "trace_state": np.stack(self.state) if record else None,
+            "trace_fired": np.stack(self.fired_at) if record else None,
+            "vector_agents": None if chosen is None else chosen.tolist(),
+            "trace_terms": None if chosen is None else np.stack(self.terms),
+            "trace_total": None if chosen is None else np.stack(self.total),
+        }
+
+
 class Runtime:
     """Runs a compiled team on a target for B trials at once."""
 
@@ -98,81 +154,57 @@ class Runtime:
         `seed` for every trial); a trial's numbers depend only on its seed and index.
 
         `small`: whether one trial of a few robots may be stepped on Python floats
-        (pushpull/runtime/smallteam.py: the same numbers, faster); None: where it applies, unless the
-        environment sets PUSHPULL_REFERENCE. False: always the numpy path.
+        (pushpull/runtime/smallteam.py: the same numbers, faster); None: where it applies,
+        unless the environment sets PUSHPULL_REFERENCE. False: always the numpy path.
         """
         self.team = team
         self.target = target
         self.seed = seed
         self.trials = list(trials)
         self.seeds = trial_seeds(seed, self.trials, seeds)
-        pairs = list(zip(self.seeds, self.trials, strict=True))
-        auto = choose(team.world.n_agents, len(self.trials))
+        n = team.world.n_agents
+        auto = choose(n, len(self.trials))
         self.neighbors = auto if neighbors is None else neighbors
         self.motion = team.motion
-        self._rngs = [trial_rng(s, t, NOISE) for s, t in pairs]
         self.asynchronous = self.motion.updates == "asynchronous"
-        self._order_rngs = [trial_rng(s, t, ORDER) for s, t in pairs] if self.asynchronous else []
-        self._noise = np.empty(0)
-        # Random triggers draw from a stream of their own, so that they change no other number.
-        self._draw_rngs = [trial_rng(s, t, TRIGGERS) for s, t in pairs] if team.draws else []
-        self._uniform = np.empty(0)
+        self.streams = Streams(self.seeds, self.trials, n, team.draws, self.asynchronous)
+        self.plan = TermPlan.of(team)
         self._which: dict[int, tuple] = {}
-        # Steps of noise drawn at once: fewer for big teams, so the block stays a few MiB.
-        per_step = 2 * max(1, team.world.n_agents) * max(1, len(self.trials))
-        self._block = max(1, min(NOISE_BLOCK, NOISE_FLOATS // per_step))
-        # Per role and assemblage: the terms that can contribute, and the stateful ones. A
-        # stateless behaviour used by several assemblages of a role with the same parameters
-        # (AvoidObstacle, Wander, ...) is one object here, computed once per step.
-        self._terms = []
-        # For recording only: the column (see pushpull/outputs/vectors.py) of each of those terms.
-        self._columns: list[list[list[int]]] = []
-        column = 0
-        for role in team.roles:
-            same: dict[tuple, Behavior] = {}
-            terms, columns = [], []
-            for a in role.assemblages:
-                active, cols = [], []
-                for g, beh in zip(a.gains, a.behaviors, strict=True):
-                    column += 1
-                    if not beh.contributes():
-                        continue
-                    if not beh.stateful:
-                        beh = same.setdefault(_identity(beh), beh)
-                    active.append((g, beh))
-                    cols.append(column - 1)
-                terms.append((active, [b for b in a.behaviors if b.stateful]))
-                columns.append(cols)
-            self._terms.append(terms)
-            self._columns.append(columns)
-        self._n_columns = column
         if small is None:
             small = not reference_forced()
-        fits = applies(
-            team.world.n_agents, len(self.trials), self.neighbors, self.asynchronous, team.world
-        )
-        self._small = SmallTeam(self) if small and fits else None
+        fits = applies(n, len(self.trials), self.neighbors, self.asynchronous, team.world)
+        self._small = SmallTeam(team, self.plan, self.streams) if small and fits else None
         #: Which path steps the run: "scalar" (one trial of a few robots on Python floats, through
         #: the behaviours' kernels) or "numpy" (the batched reference path); the same numbers.
         self.path = "numpy" if self._small is None else "scalar"
-        self._tap: np.ndarray | None = None  # [B, N, K, 2] this step's terms, when recording
-        self._fired: np.ndarray | None = None  # [B, N] this step's transitions, when recording
+        self._tap: np.ndarray | None = None  # the recorder's, while a run records vectors
+        self._fired: np.ndarray | None = None  # the recorder's, while a run keeps transitions
 
-    def _noise_at(self, step: int, n: int) -> np.ndarray:
-        k = step % self._block
-        if k == 0:
-            self._noise = np.stack([g.random((self._block, n, 2)) for g in self._rngs], axis=1)
-        return self._noise[k]
+    def _reset(self, b: int) -> None:
+        self.target.reset()
+        for role in self.team.roles:
+            for asm in role.assemblages:
+                for beh in asm.behaviors:
+                    beh.reset(b)
+        for trig in self.team.triggers():
+            trig.reset(b)
+        if self._small is not None:
+            self._small.reset()
+        self._which = {}  # per role: which assemblage each agent runs; recomputed on change
 
-    def _uniform_at(self, step: int, n: int) -> np.ndarray | None:
-        """[B, N, K] uniform numbers for the team's random triggers at this step (None if none)."""
-        if not self._draw_rngs:
-            return None
-        k = step % self._block
-        if k == 0:
-            shape = (self._block, n, self.team.draws)
-            self._uniform = np.stack([g.random(shape) for g in self._draw_rngs], axis=1)
-        return self._uniform[k]
+    def _sense(self, pos, state, urging, time_in, t: int) -> Percepts:
+        n = self.team.world.n_agents
+        return Percepts.sense(
+            pos,
+            self.team.world,
+            state=state,
+            urging=urging,
+            time_in_state=time_in,
+            noise=self.streams.noise_at(t, n),
+            step=t,
+            method=self.neighbors,
+            uniform=self.streams.uniform_at(t, n),
+        )
 
     def run(
         self,
@@ -189,56 +221,47 @@ class Runtime:
         total)` is called at every step with what `record` keeps of it ([B, N, 2] positions,
         [B, N] global state ids and transition indices) and, for the `vectors` robots, that
         step's [B, R, K, 2] terms and [B, R, 2] sums (None without `vectors`): a live view.
+
+        One trial of a small team is stepped by `SmallTeam` on Python values (`path`); every
+        other run by this class's numpy methods. Both give the same numbers.
         """
         team, world = self.team, self.team.world
         b, n = len(self.trials), world.n_agents
         chosen = None if vectors is None else np.asarray(sorted(set(vectors)), dtype=np.int64)
         if chosen is not None and len(chosen) and not 0 <= chosen[0] <= chosen[-1] < n:
             raise ValueError(f"vectors: robots are numbered 0 to {n - 1}, not {chosen.tolist()}")
-        trace_terms, trace_total, trace_fired = [], [], []
-        self._tap = None if chosen is None else np.zeros((b, n, self._n_columns, 2))
-        keep_fired = record or watch is not None
-        self._fired = np.full((b, n), -1, dtype=np.int16) if keep_fired else None
-        none_fired = np.full((b, n), -1, dtype=np.int16)
-        self.target.reset()
-        for role in team.roles:
-            for asm in role.assemblages:
-                for beh in asm.behaviors:
-                    beh.reset(b)
-        for trig in team.triggers():
-            trig.reset(b)
+        rec = _Recorder(b, n, chosen, self.plan.n_columns, record, watch)
+        self._tap, self._fired = rec.tap, rec.fired
+        self._reset(b)
         small = self._small
-        if small is not None:
-            small.reset()
         state = np.zeros((b, n), dtype=np.int64)
         for role in team.roles:
             state[:, role.agents] = role.initial
         time_in = np.zeros((b, n), dtype=np.int64)
+        urging = team.urges[state]
         active = np.ones(b, dtype=bool)
+        everyone = True  # no trial has stopped yet
         steps_run = np.full(b, steps)
-        first_all = np.full(b, -1)
+        first_all = np.full(b, -1)  # the first step with every measured robot in the region
         n_states = len(team.state_names)
         occupancy = np.zeros((b, n_states), dtype=np.int64)
-        meas = team.measure_agents
-        n_meas = meas.stop - meas.start
-        region = team.measure_region
-        trace_pos, trace_state = [], []
-        r2 = region.radius**2
         slot_base = np.arange(b)[:, None] * n_states
-        urging = team.urges[state]
         hist = None  # agents per state in each running trial, [B, S]; recounted on change
-        everyone = True  # no trial has stopped yet
-        self._which = {}  # per role: which assemblage each agent runs; recomputed on change
+        meas, region = team.measure_agents, team.measure_region
+        n_meas = meas.stop - meas.start
+        r2 = region.radius**2
         for t in range(steps + 1):
             pos = self.target.sense()
-            if small is not None:
-                p = small.sense(
-                    pos, state, urging, time_in, self._noise_at(t, n), t, self._uniform_at(t, n)
-                )
-                inside = small.inside(p)
-                if n_meas and first_all[0] < 0 and inside == n_meas and active[0]:
-                    first_all = np.array([t])
+            done = None  # [B] whether the stopping condition holds, where there is one
+            if small is not None:  # (one trial, running: plain Python values, no arrays)
+                s = small.sense(pos, state, urging, time_in, t)
+                count = small.inside(s)
+                if n_meas and count == n_meas and first_all[0] < 0:
+                    first_all[0] = t
+                if team.stop_when is not None and all(small.holds(team.stop_when, s)):
+                    done = np.ones(1, dtype=bool)
             else:
+                p = self._sense(pos, state, urging, time_in, t)
                 rel = pos[:, meas] - region.center
                 rx, ry = rel[..., 0], rel[..., 1]
                 inside = np.add.reduce(rx * rx + ry * ry <= r2, axis=1)
@@ -246,53 +269,28 @@ class Runtime:
                     first_all = np.where(
                         (first_all < 0) & (inside == n_meas) & active, t, first_all
                     )
-                p = Percepts.sense(
-                    pos,
-                    world,
-                    state=state,
-                    urging=urging,
-                    time_in_state=time_in,
-                    noise=self._noise_at(t, n),
-                    step=t,
-                    method=self.neighbors,
-                    uniform=self._uniform_at(t, n),
-                )
-            if team.stop_when is not None:
-                if small is not None:  # (one trial: stopping when it holds is the same)
-                    stop = all(small.holds(team.stop_when, p)) and bool(active[0])
-                    done = np.array([stop])
-                else:
-                    done = np.logical_and.reduce(team.stop_when(p), axis=1) & active
-                    stop = _any(done)
-                if stop:
-                    steps_run = np.where(done, t, steps_run)
-                    active = active & ~done
-                    everyone, hist = False, None
-            if record:
-                trace_pos.append(pos.astype(np.float32))
+                if team.stop_when is not None:
+                    done = np.logical_and.reduce(team.stop_when(p), axis=1)
+            if done is not None and _any(done & active):
+                done = done & active
+                steps_run = np.where(done, t, steps_run)
+                active = active & ~done
+                everyone, hist = False, None
+            rec.positions(pos)
             if t == steps or not (everyone or _any(active)):
-                if record:
-                    trace_state.append(state.astype(np.int16))
-                    trace_fired.append(none_fired)
-                if chosen is not None:  # no motion at the last step
-                    trace_terms.append(np.zeros((b, len(chosen), self._n_columns, 2), np.float32))
-                    trace_total.append(np.zeros((b, len(chosen), 2), np.float32))
-                if watch is not None:
-                    last = (trace_terms[-1], trace_total[-1]) if chosen is not None else (None,) * 2
-                    watch(t, pos, state, none_fired, *last)
-                final_inside = inside if small is None else np.array([inside])
+                rec.last(t, pos, state)
+                in_region = inside if small is None else np.array([count])
                 break
             # Stopped trials keep their last state, as they would if they had run alone.
-            fired = self._fired
-            if small is not None:  # one trial, running (everyone): the same steps on lists
-                moved_to = small.transitions(p, fired)
-                states = p.state if moved_to is None else moved_to
-                new_state = None if moved_to is None else np.array([moved_to], dtype=state.dtype)
+            if small is not None:  # one trial, running: the same step on Python values
+                new_state, states = small.transitions(s, rec.fired)
+                fired = rec.fired
             else:
                 if self.asynchronous:
-                    new_state = self._one_at_a_time(p, state, urging, time_in, active)
+                    new_state, turn_sums = self._one_at_a_time(p, state, urging, time_in, active)
                 else:
                     new_state = self._transitions(p, state)
+                fired = rec.fired
                 if not everyone:
                     new_state = np.where(active[:, None], new_state, state)
                     if fired is not None:
@@ -305,31 +303,19 @@ class Runtime:
                     urging = team.urges[state]
                     hist = None
                     self._which = {}
-            if record:
-                trace_state.append(state.astype(np.int16))
-                trace_fired.append(fired.copy())
+            rec.states(state, fired)
             # Under asynchronous updates the robots have moved already, each at its turn.
-            if self.asynchronous:
-                summed = self._turn_sums
-            elif small is not None:
-                sums, velocity = small.vectors(p, states)
-                if chosen is not None:
-                    summed = np.array(sums, dtype=float).reshape(1, n, 2)
+            velocity: np.ndarray | None = None
+            if small is not None:
+                sums, velocity = small.vectors(s, states, rec.tap)
+                rec.vectors(sums, active)
             else:
-                summed = self._vectors(p, state)
-            if chosen is not None:
-                keep = active[:, None, None]
-                trace_terms.append(
-                    np.where(keep[..., None], self._tap[:, chosen], 0.0).astype(np.float32)
-                )
-                trace_total.append(np.where(keep, summed[:, chosen], 0.0).astype(np.float32))
-                self._tap[:] = 0.0
-            if watch is not None:
-                last = (trace_terms[-1], trace_total[-1]) if chosen is not None else (None,) * 2
-                watch(t, pos, state, fired, *last)
-            if not self.asynchronous:
-                if small is None:
+                summed = turn_sums if self.asynchronous else self._vectors(p, state)
+                rec.vectors(summed, active)
+                if not self.asynchronous:
                     velocity = to_velocity(summed, self.motion)
+            rec.watched(t, pos, state, fired)
+            if velocity is not None:
                 self.target.act(velocity, active)
             if hist is None:
                 flat = (slot_base + state)[active].ravel()
@@ -346,16 +332,11 @@ class Runtime:
             step_limit=steps,
             steps_run=steps_run,
             all_in_step=first_all,
-            in_region=final_inside,
+            in_region=in_region,
             n_measured=n_meas,
             occupancy=occupancy,
             state_names=team.state_names,
-            trace_pos=np.stack(trace_pos) if record else None,
-            trace_state=np.stack(trace_state) if record else None,
-            vector_agents=None if chosen is None else chosen.tolist(),
-            trace_terms=None if chosen is None else np.stack(trace_terms),
-            trace_total=None if chosen is None else np.stack(trace_total),
-            trace_fired=np.stack(trace_fired) if record else None,
+            **rec.traces(),
         )
 
     def _one_at_a_time(
@@ -365,19 +346,19 @@ class Runtime:
         urging: np.ndarray,
         time_in: np.ndarray,
         active: np.ndarray,
-    ) -> np.ndarray:
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Asynchronous updates: the robots of each trial take turns, in a random order drawn
         anew each step; each senses the moves made before its turn, steps its FSA and moves.
 
-        Returns the states after every robot's turn (the robots have moved); the vectors each
-        robot summed at its turn are left in `_turn_sums` (and its terms in `_tap`, when
-        recording).
+        Returns the states after every robot's turn (the robots have moved) and the vectors
+        each robot summed at its turn (its terms are left in `_tap`, when recording).
         """
         b, n = state.shape
         sums = np.zeros((b, n, 2))
-        taps = None if self._tap is None else np.zeros_like(self._tap)
-        fired = None if self._fired is None else np.full((b, n), -1, dtype=np.int16)
-        order = np.stack([np.argsort(g.random(n), kind="stable") for g in self._order_rngs])
+        tap, taken = self._tap, self._fired
+        taps = None if tap is None else np.zeros_like(tap)
+        fired = None if taken is None else np.full((b, n), -1, dtype=np.int16)
+        order = self.streams.turn_order(n)
         rows = np.arange(b)
         for k in range(n):
             if k:
@@ -396,24 +377,23 @@ class Runtime:
             turn[rows, order[:, k]] = True
             turn &= active[:, None]
             new = np.where(turn, self._transitions(p, state), state)
-            if fired is not None:
-                fired = np.where(turn, self._fired, fired)
+            if fired is not None and taken is not None:
+                fired = np.where(turn, taken, fired)
             if _any(new != state):
                 state = new
                 urging = self.team.urges[state]
                 self._which = {}
             summed = self._vectors(p, state)
             sums = np.where(turn[..., None], summed, sums)
-            if taps is not None:
-                taps = np.where(turn[..., None, None], self._tap, taps)
+            if taps is not None and tap is not None:
+                taps = np.where(turn[..., None, None], tap, taps)
             velocity = to_velocity(summed, self.motion)
             self.target.act(np.where(turn[..., None], velocity, 0.0), active)
-        self._turn_sums = sums
-        if taps is not None:
-            self._tap[...] = taps
-        if fired is not None:
-            self._fired[...] = fired
-        return state
+        if tap is not None and taps is not None:
+            tap[...] = taps
+        if taken is not None and fired is not None:
+            taken[...] = fired
+        return state, sums
 
     def _transitions(self, p: Percepts, state: np.ndarray) -> np.ndarray:
         """Each agent takes the first transition (in file order) whose trigger holds."""
@@ -446,7 +426,7 @@ class Runtime:
         b, n = state.shape
         out = np.zeros((b, n, 2))
         tap = self._tap
-        for k, (role, terms) in enumerate(zip(self.team.roles, self._terms, strict=True)):
+        for k, (role, terms) in enumerate(zip(self.team.roles, self.plan.terms, strict=True)):
             sl = role.agents
             if sl.stop == sl.start:
                 continue
@@ -475,33 +455,11 @@ class Runtime:
                     total += weighted
                     if tap is not None:  # recording: keep the term where this assemblage runs
                         w = weighted if used is None else np.where(used[..., None], weighted, 0)
-                        tap[:, sl, self._columns[k][i][j]] = w
+                        tap[:, sl, self.plan.columns[k][i][j]] = w
                 if used is None:
                     out[:, sl] = total
                 else:
                     out[:, sl] = np.where(used[..., None], total, out[:, sl])
         if not np.logical_and.reduce(np.isfinite(out), axis=None):
-            self._blame(p, state)
+            blame(self.team, p, state)
         return out
-
-    def _blame(self, p: Percepts, state: np.ndarray) -> None:
-        """Raise BehaviorFailure naming the first behaviour whose vectors are not finite."""
-        for role in self.team.roles:
-            sl = role.agents
-            runs = set(role.assemblage_of_state[state[:, sl] - role.first_state].ravel().tolist())
-            for i, asm in enumerate(role.assemblages):
-                if i not in runs:
-                    continue
-                total = np.zeros((state.shape[0], sl.stop - sl.start, 2))
-                for gain, beh in zip(asm.gains, asm.behaviors, strict=True):
-                    vec = beh(p)
-                    if not np.isfinite(vec).all():
-                        raise BehaviorFailure(
-                            f"behaviour {beh.name} in assemblage {asm.name} (role {role.name}) "
-                            f"returned non-finite values at step {p.step}"
-                        )
-                    total += gain * vec
-                if not np.isfinite(total).all():
-                    raise BehaviorFailure(
-                        f"assemblage {asm.name} (role {role.name}) summed to non-finite values"
-                    )

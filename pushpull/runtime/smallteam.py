@@ -15,6 +15,9 @@ float64, and +, -, *, / and math.sqrt round the same way as numpy's elementwise 
 paths. Runs this path does not take: several trials at once, asynchronous updates, the KD-tree
 neighbour method, per-trial obstacles, more than `MAX_AGENTS` robots (`applies`).
 `PUSHPULL_REFERENCE=1` in the environment, or `Runtime(..., small=False)`, runs the numpy path.
+
+`SmallTeam` is given what it steps (the team, its terms and the run's random streams) and the
+arrays it fills when a run records (`fired`, `tap`); it reads nothing else of the runtime.
 """
 
 from __future__ import annotations
@@ -24,7 +27,11 @@ import math
 import numpy as np
 
 from pushpull.behaviors.base import Behavior, area_xy, has_kernel, indices, noise_directions
+from pushpull.runtime.failures import BehaviorFailure, blame
 from pushpull.runtime.scalarpercepts import ScalarPercepts, sight_of
+from pushpull.runtime.seeding import Streams
+from pushpull.runtime.team import Team
+from pushpull.runtime.terms import TermPlan
 from pushpull.triggers import Trigger, holds, inside_xy
 from pushpull.world import World
 
@@ -47,14 +54,15 @@ def applies(n_agents: int, batch: int, method: str, asynchronous: bool, world: W
 class SmallTeam:
     """The runtime's step on Python floats (see the module docstring)."""
 
-    def __init__(self, runtime):
-        self.runtime = runtime
-        self.team = runtime.team
-        self.n = self.team.world.n_agents
-        motion = runtime.motion
+    def __init__(self, team: Team, plan: TermPlan, streams: Streams) -> None:
+        self.team = team
+        self.plan = plan
+        self.streams = streams
+        self.n = team.world.n_agents
+        motion = team.motion
         self._motion = (motion.mode == "normalize", motion.speed, motion.max_speed)
-        self._block = None
-        self._fresh = None
+        self._block: np.ndarray | None = None
+        self._fresh: np.ndarray | None = None
 
     def reset(self) -> None:
         """Find each behaviour's kernel and lay out the roles' tables (before a run)."""
@@ -74,7 +82,7 @@ class SmallTeam:
                 (a, [(g, b, has_kernel(type(b))) for g, b in active], stateful, columns)
                 for a, ((active, stateful), columns) in enumerate(zip(terms, cols, strict=True))
             ]
-            for terms, cols in zip(self.runtime._terms, self.runtime._columns, strict=True)
+            for terms, cols in zip(self.plan.terms, self.plan.columns, strict=True)
         ]
         self._transitions = [
             (
@@ -94,23 +102,24 @@ class SmallTeam:
     def _directions(self, step: int) -> list:
         """This step's noise directions: for a new block of noise, all of its directions at
         once (one numpy call instead of one a step)."""
-        rt = self.runtime
-        if rt._noise is not self._block:
-            self._block = rt._noise
+        streams = self.streams
+        if streams.noise is not self._block:
+            self._block = streams.noise
             self._fresh = noise_directions(self._block)
-        return self._fresh[step % rt._block, 0].tolist()  # type: ignore[no-any-return]
+        assert self._fresh is not None
+        return self._fresh[step % streams.block, 0].tolist()  # type: ignore[no-any-return]
 
-    def sense(self, pos, state, urging, time_in, noise_, step, uniform) -> ScalarPercepts:
-        """The step's percepts (`noise_` is the runtime's noise for this step)."""
+    def sense(self, pos, state, urging, time_in, step: int) -> ScalarPercepts:
+        """The step's percepts, with the run's noise and random draws for this step."""
         return ScalarPercepts(
             pos,
             self.team.world,
             state,
             urging,
             time_in,
-            noise_,
+            self.streams.noise_at(step, self.n),
             step,
-            uniform,
+            self.streams.uniform_at(step, self.n),
             self._sight,
             self._directions,
         )
@@ -123,8 +132,9 @@ class SmallTeam:
         """[n] bool of `trig` for its agents (the one trial)."""
         return holds(trig, s)
 
-    def transitions(self, s: ScalarPercepts, fired: np.ndarray | None) -> list | None:
-        """Runtime._transitions on Python values: the new states, None when none changed."""
+    def transitions(self, s: ScalarPercepts, fired: np.ndarray | None) -> tuple:
+        """Runtime._transitions on Python values: the [1, N] new states (None when none
+        changed) and the states as a list; `fired` gets the transitions taken."""
         cur = s.state
         new = None
         taken = [-1] * self.n if fired is not None else None
@@ -154,7 +164,9 @@ class SmallTeam:
                             taken[lo + i] = k
         if fired is not None:
             fired[0] = taken
-        return new
+        if new is None:
+            return None, cur
+        return np.array([new], dtype=np.int64), new
 
     def _compute(self, beh: Behavior, s: ScalarPercepts) -> list:
         if has_kernel(type(beh)):
@@ -180,11 +192,11 @@ class SmallTeam:
             self._cache[key] = found
         return found
 
-    def vectors(self, s: ScalarPercepts, states: list) -> tuple[list, np.ndarray]:
+    def vectors(
+        self, s: ScalarPercepts, states: list, tap: np.ndarray | None
+    ) -> tuple[list, np.ndarray]:
         """Runtime._vectors and to_velocity on Python values: each robot's summed vector, and
-        the [1, N, 2] velocities."""
-        rt = self.runtime
-        tap = rt._tap
+        the [1, N, 2] velocities; `tap`, when recording, gets each weighted term."""
         out = [(0.0, 0.0)] * self.n
         velocity = [(0.0, 0.0)] * self.n
         normalize, speed, max_speed = self._motion
@@ -227,8 +239,6 @@ class SmallTeam:
                         for (gain, vec), col in zip(vecs, columns, strict=True):
                             tap[0, lo + i, col] = (gain * vec[i][0], gain * vec[i][1])
         if check != 0.0:
-            from pushpull.runtime.engine import BehaviorFailure
-
-            rt._blame(s.percepts, np.array([states]))  # names the behaviour
+            blame(self.team, s.percepts, np.array([states]))  # names the behaviour
             raise BehaviorFailure(f"the summed vectors are not finite at step {s.step}")
         return out, np.array(velocity).reshape(1, self.n, 2)
