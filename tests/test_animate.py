@@ -12,9 +12,9 @@ from PIL import Image
 
 from pushpull.cli.main import main
 from pushpull.errors import SpecError
-from pushpull.views.animate import Animator, check_options, frame_steps, write_animation
+from pushpull.outputs.trace import Trace, frame_steps
+from pushpull.views.animate import Animator, check_options, write_animation
 from pushpull.views.style import default_style, load_style
-from pushpull.views.traceplot import Trace
 
 # The default colours: each role's hue, its first state a tint and its last the full colour.
 MARK_WANDER, MARK_FOLLOW = "#a0d4a0", "#2ca02c"

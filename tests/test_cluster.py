@@ -14,9 +14,10 @@ import pytest
 from pushpull.cli.main import main
 from pushpull.experiment import cluster as cl
 from pushpull.experiment.report import write_report
-from pushpull.experiment.runner import make_plan, run, run_condition
+from pushpull.experiment.runner import make_plan, run
 from pushpull.experiment.spec import load_experiment
 from pushpull.experiment.store import read_rows
+from pushpull.experiment.trials import run_condition
 
 distributed = pytest.importorskip("dask.distributed")
 

@@ -13,7 +13,7 @@ import pytest
 import pushpull
 from pushpull.cli import main as cli
 from pushpull.errors import PushpullError, SpecError, UsageError
-from pushpull.experiment.runner import ConditionFailed
+from pushpull.experiment.trials import ConditionFailed
 from pushpull.spec.registry import UnknownName
 
 #: Public errors not yet derived from PushpullError, by "module.Class" (none).

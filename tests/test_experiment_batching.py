@@ -11,9 +11,10 @@ import pytest
 
 from pushpull.behaviors import AvoidObstacle
 from pushpull.experiment import batching
-from pushpull.experiment.runner import make_plan, run, run_batch, run_condition
+from pushpull.experiment.runner import make_plan, run, run_batch
 from pushpull.experiment.spec import load_experiment
 from pushpull.experiment.store import read_rows
+from pushpull.experiment.trials import run_condition
 from pushpull.runtime.engine import Runtime
 from pushpull.runtime.obstacles import Obstacles
 from pushpull.spec.compile import compile_team, obstacles_of

@@ -14,9 +14,10 @@ from pathlib import Path
 import pytest
 
 from pushpull.cli.main import main
-from pushpull.experiment.runner import make_plan, run, run_condition
+from pushpull.experiment.runner import make_plan, run
 from pushpull.experiment.spec import load_experiment
 from pushpull.experiment.store import TrialStore, read_rows
+from pushpull.experiment.trials import run_condition
 
 COLUMNS = [
     "condition",

@@ -10,9 +10,9 @@ import pytest
 from mcap.reader import make_reader
 
 from pushpull.cli.main import main
+from pushpull.outputs.trace import Trace
 from pushpull.targets.simulate import scenario_with_mission, simulate
 from pushpull.views.style import default_style
-from pushpull.views.traceplot import Trace
 
 ROOT = Path(__file__).resolve().parent.parent
 MARK = str(ROOT / "missions/mark.yaml")

@@ -10,9 +10,10 @@ import pytest
 
 from pushpull.cli.main import main
 from pushpull.errors import SpecError
-from pushpull.experiment.runner import make_plan, run_condition
+from pushpull.experiment.runner import make_plan
 from pushpull.experiment.spec import load_experiment
 from pushpull.experiment.store import StoreError, TrialStore
+from pushpull.experiment.trials import run_condition
 from pushpull.outputs.files import write_atomic
 
 ROOT = Path(__file__).resolve().parent.parent

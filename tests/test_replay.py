@@ -23,7 +23,8 @@ import pytest
 from helpers import FOLLOW_SHILL_TERMS
 from test_animate import PUSHER_PAUSE, STEPS, expected_colors, known_trace
 
-from pushpull.views.animate import frame_steps, write_animation
+from pushpull.outputs.trace import frame_steps
+from pushpull.views.animate import write_animation
 from pushpull.views.replay import render_replay, replay_data
 
 FLAGS = [
@@ -357,8 +358,8 @@ ACCENT = "rgb(214, 39, 40)"  # the page's colour for the lit state and the last 
 @pytest.fixture(scope="module")
 def paper(tmp_path_factory):
     """The default run's trace (vectors of all robots) and its page loaded in Chromium."""
+    from pushpull.outputs.trace import Trace
     from pushpull.targets.simulate import scenario_with_mission, simulate
-    from pushpull.views.traceplot import Trace
 
     exe = _chromium()
     scenario = scenario_with_mission(ROOT / "missions" / "mark.yaml", None)
@@ -600,11 +601,11 @@ def test_the_arena_takes_the_pages_width_at_its_aspect(paper, width, height, tmp
 
 
 def test_every_state_of_every_role_can_be_lit_in_its_diagram_nested_ones_too():
+    from pushpull.outputs.trace import Trace
     from pushpull.spec.models import load_scenario
     from pushpull.targets.simulate import simulate
     from pushpull.views.replay import fsa_svgs
     from pushpull.views.style import default_style
-    from pushpull.views.traceplot import Trace
 
     scenario = load_scenario(ROOT / "scenarios" / "gallery" / "patrol.yaml")
     team, result = simulate(scenario, steps=5, record=True)

@@ -588,7 +588,7 @@ def _load_script(path: Path) -> dict:
 
 def test_exported_script_matches_the_target_in_process(tmp_path):
     """The script's own experiment, in this process's rps, runs as the pushpull target does."""
-    from pushpull.views.traceplot import Trace
+    from pushpull.outputs.trace import Trace
 
     scenario = load_scenario(SCENARIO)
     files = render(scenario, steps=150)

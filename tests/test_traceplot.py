@@ -11,7 +11,8 @@ from matplotlib.colors import to_hex
 from test_animate import STEPS, expected_colors, known_trace
 
 from pushpull.cli.main import main
-from pushpull.views.traceplot import Trace, plot_trace, state_runs
+from pushpull.outputs.trace import Trace
+from pushpull.views.traceplot import plot_trace, state_runs
 
 
 def write_run_folder(folder, trace: Trace):

@@ -12,11 +12,11 @@ from helpers import FOLLOW_SHILL_TERMS
 
 from pushpull.cli.args import robot_list
 from pushpull.cli.main import main
-from pushpull.outputs.files import write_run
+from pushpull.outputs.runfolder import write_run
+from pushpull.outputs.trace import Trace
 from pushpull.outputs.vectors import Vectors
 from pushpull.runtime.engine import to_velocity
 from pushpull.targets.simulate import scenario_with_mission, simulate, summarize
-from pushpull.views.traceplot import Trace
 
 ROOT = Path(__file__).resolve().parent.parent
 MARK = ROOT / "missions" / "mark.yaml"

@@ -68,7 +68,8 @@ def _format_summary(s: dict) -> str:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from pushpull.outputs.files import check_new_files, check_run_folder, write_run
+    from pushpull.outputs.files import check_new_files
+    from pushpull.outputs.runfolder import check_run_folder, write_run
     from pushpull.targets.simulate import scenario_with_mission, simulate, summarize
 
     scenario = scenario_with_mission(
@@ -140,13 +141,13 @@ def cmd_run(args: argparse.Namespace) -> int:
         write_run(Path(args.out), summary, team, result)
     frames = None
     if args.animate is not None:
-        from pushpull.views.traceplot import Trace
+        from pushpull.outputs.trace import Trace
 
         frames = _animate(Trace.from_run(team, result), args.animate, args, style)
     if args.record is not None:
         from pushpull.outputs.mcap import write_mcap
+        from pushpull.outputs.trace import Trace
         from pushpull.views.style import load_style
-        from pushpull.views.traceplot import Trace
 
         write_mcap(Trace.from_run(team, result), args.record, style or load_style(args.style))
     if args.json:
@@ -200,8 +201,9 @@ def _vectors_to_record(args: argparse.Namespace, scenario, record: bool):
 
 def cmd_trace_plot(args: argparse.Namespace) -> int:
     from pushpull.outputs.files import check_new_files
+    from pushpull.outputs.trace import Trace
     from pushpull.views.style import load_style
-    from pushpull.views.traceplot import Trace, check_figure_path, write_plot
+    from pushpull.views.traceplot import check_figure_path, write_plot
 
     check_figure_path(args.output)
     check_new_files([args.output], args.force, "--output")
@@ -221,8 +223,8 @@ def cmd_trace_plot(args: argparse.Namespace) -> int:
 
 def cmd_trace_animate(args: argparse.Namespace) -> int:
     from pushpull.outputs.files import check_new_files
+    from pushpull.outputs.trace import Trace
     from pushpull.views.animate import check_options
-    from pushpull.views.traceplot import Trace
 
     style = check_options(args.output, args.style, args.fps)
     check_new_files([args.output], args.force, "--output")

@@ -23,7 +23,7 @@ from pushpull.errors import Problem, SpecError
 if TYPE_CHECKING:  # numpy and the trace reader load when a comparison runs, not with the CLI
     import numpy as np
 
-    from pushpull.views.traceplot import Trace
+    from pushpull.outputs.trace import Trace
 
 # An exported Robotarium script's data file and its "format" (the export reads both from here)
 RUN_FORMAT = "pushpull-robotarium-run"
@@ -93,8 +93,8 @@ def _bad(path: str, message: str) -> SpecError:
 
 def load_run(path: str | Path) -> Run:
     """A run folder, its trace.csv, or an exported script's data file; located errors else."""
+    from pushpull.outputs.trace import Trace
     from pushpull.spec.reading import display_path, load_json
-    from pushpull.views.traceplot import Trace
 
     path = Path(path)
     if path.is_dir() and (path / RUN_FILE).is_file() and not (path / "trace.csv").exists():
@@ -120,8 +120,8 @@ def load_run(path: str | Path) -> Run:
 def _load_robot_file(path: Path) -> Run:
     import numpy as np
 
+    from pushpull.outputs.trace import Trace
     from pushpull.spec.reading import DATA_LIMIT, display_path, load_json
-    from pushpull.views.traceplot import Trace
 
     name = display_path(path)
     data = load_json(path, DATA_LIMIT, what="Robotarium run file")

@@ -24,8 +24,8 @@ from pathlib import Path
 from typing import Any
 
 from pushpull.errors import PushpullError, clip
-from pushpull.experiment.runner import ConditionFailed, Plan, run_condition
 from pushpull.experiment.spec import Experiment, load_experiment
+from pushpull.experiment.trials import ConditionFailed, Plan, run_condition
 from pushpull.spec.reading import read_text
 
 #: Environment variable naming the scheduler when --scheduler is not given.

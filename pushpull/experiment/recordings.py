@@ -13,10 +13,10 @@ from pathlib import Path
 
 from pushpull.outputs.mcap import write_mcap
 from pushpull.outputs.progress import Progress
+from pushpull.outputs.trace import Trace
 from pushpull.outputs.vectors import DEFAULT_ROBOTS
 from pushpull.targets.simulate import simulate
 from pushpull.views.style import default_style
-from pushpull.views.traceplot import Trace
 
 
 def recording_name(condition: int, trial: int) -> str:

@@ -2,7 +2,7 @@
 
 `write_mcap` writes one trial with the `mcap` library: the topics of pushpull/outputs/scene.py, one
 message per topic per step, log and publish time t * step_seconds, and the run's `world`
-block and title as the metadata record `pushpull` (so that `read_mcap` can rebuild the trace
+block and title as the metadata record `pushpull` (so that `read_recording` can rebuild the trace
 for `pushpull trace plot|animate run.mcap`). The file is written whole or not at all.
 """
 
@@ -19,8 +19,8 @@ from pushpull.errors import Problem, SpecError
 from pushpull.outputs.scene import ROBOTS, VECTORS, Scene
 
 if TYPE_CHECKING:
+    from pushpull.outputs.trace import Trace
     from pushpull.views.style import Style
-    from pushpull.views.traceplot import Trace
 
 METADATA = "pushpull"
 FORMAT = "1"
@@ -108,14 +108,14 @@ def _vectors_meta(v) -> dict[str, Any]:
     }
 
 
-def read_mcap(path: str | Path) -> Trace:
-    """The trace in an MCAP file written by pushpull; problems are a located `SpecError`."""
+def read_recording(path: str | Path) -> dict[str, Any]:
+    """The trace in an MCAP file written by pushpull, as `Trace`'s fields (`Trace.load` reads
+    a recording through this); problems are a located `SpecError`."""
     from mcap.exceptions import McapError
     from mcap.reader import make_reader
 
     from pushpull.outputs.vectors import Term, Vectors
     from pushpull.spec.reading import DATA_LIMIT, read_bytes
-    from pushpull.views.traceplot import Trace
 
     name = str(path)
 
@@ -174,6 +174,11 @@ def read_mcap(path: str | Path) -> Trace:
                 for term in robot["terms"]:
                     values[m["step"], r, column[term["name"]]] = (term["x"], term["y"])
         vectors = Vectors(agents, terms, values, total, vm["assemblages"])
-    return Trace(
-        world=world, pos=pos, state=state, title=meta.get("title", ""), vectors=vectors, fired=fired
-    )
+    return {
+        "world": world,
+        "pos": pos,
+        "state": state,
+        "title": meta.get("title", ""),
+        "vectors": vectors,
+        "fired": fired,
+    }

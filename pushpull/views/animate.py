@@ -19,10 +19,10 @@ import numpy as np
 from pushpull.errors import Problem, SpecError
 from pushpull.outputs.files import format_from_suffix
 from pushpull.outputs.progress import Progress
+from pushpull.outputs.trace import Trace, frame_steps
 from pushpull.views.style import Style, default_style
 from pushpull.views.traceplot import (
     ARENA_COLOR,
-    Trace,
     draw_arena,
     figure_aspect,
     legend_handles,
@@ -77,16 +77,6 @@ def check_options(
         if why:
             raise SpecError([Problem(str(path), 0, 0, f"--fps {fps}: {why}")])
     return load_style(style_file)
-
-
-def frame_steps(n_steps: int, every: int = 1) -> list[int]:
-    """The steps shown: 0, every, 2*every, ... and always the last step recorded."""
-    if every < 1:
-        raise ValueError("every must be at least 1")
-    steps = list(range(0, n_steps, every))
-    if steps and steps[-1] != n_steps - 1:
-        steps.append(n_steps - 1)
-    return steps
 
 
 def _ffmpeg(path: str) -> str:
@@ -386,4 +376,4 @@ def write_animation(
     return len(steps)
 
 
-__all__ = ["FORMATS", "Animator", "check_animation_path", "frame_steps", "write_animation"]
+__all__ = ["FORMATS", "Animator", "check_animation_path", "write_animation"]

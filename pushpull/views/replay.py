@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 
+from pushpull.outputs.trace import Trace, frame_steps
 from pushpull.outputs.vectors import SUM_COLOR, term_colors
 from pushpull.views.style import Style, default_style
-from pushpull.views.traceplot import Trace
 
 TEMPLATES = Path(__file__).resolve().parents[1] / "templates" / "replay"
 
@@ -31,8 +31,6 @@ def replay_data(trace: Trace, every: int = 1, style: Style | None = None) -> dic
     (integers keep the file small); `state` is flat too, `state[k * n + i]` indexing the role's
     states. `vectors` (None when the run recorded none) is described in `vector_data`.
     """
-    from pushpull.views.animate import frame_steps
-
     style = style or default_style()
     steps = frame_steps(trace.n_steps, every)
     role_states = trace.role_states()

@@ -15,9 +15,10 @@ import numpy as np
 
 from pushpull.errors import Problem, SpecError
 from pushpull.outputs.files import write_atomic
+from pushpull.outputs.trace import Trace
 from pushpull.outputs.vectors import SUM_COLOR, term_colors
 from pushpull.views.style import Style, default_style
-from pushpull.views.traceplot import Trace, check_figure_path, state_runs
+from pushpull.views.traceplot import check_figure_path, state_runs
 
 VIEW_M = 12.0  # half the side of a snapshot's square, in metres
 MAX_STEPS = 6

@@ -7,8 +7,8 @@ from pathlib import Path
 import networkx as nx
 
 from pushpull.views.diagram.frames import add_frames
-from pushpull.views.diagram.geometry import Drawing, Label
-from pushpull.views.diagram.layout import LAYOUT_FUNCS, make_label, team
+from pushpull.views.diagram.geometry import Drawing, Label, make_label
+from pushpull.views.diagram.layout import LAYOUT_FUNCS, team
 from pushpull.views.diagram.options import Options, format_of
 
 

@@ -16,6 +16,7 @@ import networkx as nx
 from jinja2 import Environment, PackageLoader, StrictUndefined
 
 from pushpull.views.diagram.geometry import (
+    ARROW,
     DOUBLE_GAP,
     LINE_SPACING,
     Drawing,
@@ -25,7 +26,7 @@ from pushpull.views.diagram.geometry import (
     fmt_gain,
     pretty,
 )
-from pushpull.views.diagram.layout import ARROW
+from pushpull.views.diagram.graph import role_groups, sub_missions
 from pushpull.views.diagram.nodes import node_content, node_subtitle, node_text, rule_offset
 
 _ENV: Environment | None = None
@@ -51,31 +52,6 @@ def header(g: nx.DiGraph) -> str:
     if g.graph["kind"] == "team":
         return f"FSAs of the team of scenario '{g.graph['name']}', drawn by pushpull"
     return f"FSA of the {g.graph['role']} mission ({g.graph['file']}), drawn by pushpull"
-
-
-def role_groups(g: nx.DiGraph) -> list[tuple[str | None, list[str]]]:
-    """(role, its nodes) per role; one group with role None for a mission graph."""
-    if g.graph["kind"] != "team":
-        return [(None, list(g.nodes))]
-    return [(r, [n for n, d in g.nodes(data=True) if d["role"] == r]) for r in g.graph["roles"]]
-
-
-def sub_missions(g: nx.DiGraph, nodes: list[str]) -> list[tuple[str, str, list[str]]]:
-    """(node, frame title, the nodes inside) for each state among `nodes` running a sub-mission."""
-    out = []
-    for c in nodes:
-        data = g.nodes[c]
-        if not data.get("runs"):
-            continue
-        inner = data["path"] + "/"
-        inside = [
-            n
-            for n in nodes
-            if g.nodes[n].get("cluster", "") + "/" == inner
-            or g.nodes[n].get("cluster", "").startswith(inner)
-        ]
-        out.append((c, data["runs"], inside))
-    return out
 
 
 def _initial(g: nx.DiGraph, role: str | None) -> str:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import networkx as nx
 
-from pushpull.views.diagram.geometry import Drawing, Label, Panel, rects_overlap
-from pushpull.views.diagram.layout import make_label
+from pushpull.views.diagram.geometry import Drawing, Label, Panel, make_label, rects_overlap
+from pushpull.views.diagram.graph import role_groups, sub_missions
 
 FRAME_PAD = 5.0  # between a sub-mission's frame and its states (pt)
 TITLE_CLEAR = 6.0  # between a frame's title and any other label (pt)
@@ -14,8 +14,6 @@ TITLE_CLEAR = 6.0  # between a frame's title and any other label (pt)
 def add_frames(d: Drawing, g: nx.DiGraph, nodes: list[str] | None = None) -> None:
     """A dashed frame around the states of each sub-mission (among `nodes`, all by default),
     titled with its file."""
-    from pushpull.views.diagram.formats import role_groups, sub_missions
-
     found = []
     for _, group in role_groups(g) if nodes is None else [(None, nodes)]:
         found += sub_missions(g, group)

@@ -18,6 +18,7 @@ Seg = tuple[Pt, Pt, Pt, Pt]  # a cubic Bézier segment: start, two controls, end
 Rect = tuple[float, float, float, float]  # x0, y0, x1, y1
 FontStyle = Literal["normal", "italic", "oblique"]  # a font's style, as matplotlib names it
 
+ARROW = 18.0  # length of the initial-state arrow (pt)
 LINE_SPACING = 1.3  # line height as a multiple of the font size
 DOUBLE_GAP = 2.2  # gap between the two outlines of a final state (pt)
 #: How much nearer a label must be to its own line than to any other, so that a reader pairs
@@ -84,6 +85,15 @@ def block_size(
     """(width, height) of lines of text set one under another."""
     w = max((text_width(s, size, font, weight, style) for s in lines), default=0.0)
     return w, len(lines) * size * LINE_SPACING
+
+
+def make_label(
+    lines: list[str], style: Style, size: float | None = None, weight: str = "normal"
+) -> Label:
+    """A label box for `lines`, sized for the style's font (placed later)."""
+    size = size or style.label_size
+    w, h = block_size(lines, size, style.font, weight)
+    return Label(lines, 0.0, 0.0, w, h, size)
 
 
 def pretty(text: str) -> str:

@@ -24,6 +24,32 @@ from pushpull.spec.registry import Registry, default_registry
 if TYPE_CHECKING:
     from pushpull.spec.compile import Team
 
+
+def role_groups(g: nx.DiGraph) -> list[tuple[str | None, list[str]]]:
+    """(role, its nodes) per role; one group with role None for a mission graph."""
+    if g.graph["kind"] != "team":
+        return [(None, list(g.nodes))]
+    return [(r, [n for n, d in g.nodes(data=True) if d["role"] == r]) for r in g.graph["roles"]]
+
+
+def sub_missions(g: nx.DiGraph, nodes: list[str]) -> list[tuple[str, str, list[str]]]:
+    """(node, frame title, the nodes inside) for each state among `nodes` running a sub-mission."""
+    out = []
+    for c in nodes:
+        data = g.nodes[c]
+        if not data.get("runs"):
+            continue
+        inner = data["path"] + "/"
+        inside = [
+            n
+            for n in nodes
+            if g.nodes[n].get("cluster", "") + "/" == inner
+            or g.nodes[n].get("cluster", "").startswith(inner)
+        ]
+        out.append((c, data["runs"], inside))
+    return out
+
+
 __all__ = ["describe_trigger", "mission_graph", "team_graph", "unbound_trigger"]
 
 

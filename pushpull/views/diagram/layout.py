@@ -28,7 +28,9 @@ from dataclasses import dataclass, field
 
 import networkx as nx
 
+from pushpull.views.diagram.frames import add_frames
 from pushpull.views.diagram.geometry import (
+    ARROW,
     LABEL_MARGIN,
     Drawing,
     EdgeShape,
@@ -40,10 +42,10 @@ from pushpull.views.diagram.geometry import (
     Style,
     add,
     bezier,
-    block_size,
     edge_lines,
     lerp,
     line_seg,
+    make_label,
     nearer_line,
     rects_overlap,
     reverse,
@@ -57,19 +59,12 @@ LABEL_GAP = 10.0  # between a label's text and the next line in its rank (pt)
 PAIR_GAP = 10.0  # between the two lines of a two-way transition, back to back (pt)
 RANKSEP = 16.0  # least gap between ranks (pt)
 BEND = 0.5  # and more where an edge must cross over: this much of the offset it makes
-ARROW = 18.0  # length of the initial-state arrow (pt)
 LOOP = 24.0  # control length of a self-loop (pt)
 PANEL_PAD = 8.0  # inside a team panel's frame (pt)
 PANEL_GAP = 14.0  # between team panels (pt)
 
 
 # --- shared pieces ---------------------------------------------------------------------------
-def make_label(lines: list[str], style: Style, size: float | None = None, weight="normal"):
-    size = size or style.label_size
-    w, h = block_size(lines, size, style.font, weight)
-    return Label(lines, 0.0, 0.0, w, h, size)
-
-
 def loop_segs(node: NodeShape, angle: float) -> list[Seg]:
     """A self-loop leaving and re-entering `node` around direction `angle` (degrees).
 
@@ -825,7 +820,6 @@ def team(g: nx.DiGraph, style: Style, layout: str = "layered", direction: str = 
         parts = [(role, layered(sub, style, direction, centres)) for role, sub in drawings]
     else:
         parts = [(role, func(sub, style, direction)) for role, sub in drawings]
-    from pushpull.views.diagram.frames import add_frames  # frames use this module's labels
 
     for (_, sub), (_, part) in zip(drawings, parts, strict=True):
         add_frames(part, g, list(sub.nodes))  # inside the panel, which is sized to hold them
