@@ -135,6 +135,64 @@ class _Recorder:
         }
 
 
+class _Trials:
+    """The B trials of a run: each robot's FSA state and time in it, which trials still run,
+    and what the run counts of them (the steps run, the first step all measured robots were in
+    the region, agent-steps per state)."""
+
+    def __init__(self, team: Team, b: int, steps: int) -> None:
+        n = team.world.n_agents
+        self._urges = team.urges
+        self.state = np.zeros((b, n), dtype=np.int64)
+        for role in team.roles:
+            self.state[:, role.agents] = role.initial
+        self.time_in = np.zeros((b, n), dtype=np.int64)
+        self.urging = team.urges[self.state]
+        self.active = np.ones(b, dtype=bool)
+        self.everyone = True  # no trial has stopped yet
+        self.steps_run = np.full(b, steps)
+        self.first_all = np.full(b, -1)  # -1: not yet
+        n_states = len(team.state_names)
+        self.occupancy = np.zeros((b, n_states), dtype=np.int64)
+        self._slots = np.arange(b)[:, None] * n_states
+        self._hist: np.ndarray | None = None  # agents per state in each running trial, [B, S]
+
+    def running(self) -> bool:
+        return self.everyone or _any(self.active)
+
+    def arrived(self, all_in: np.ndarray, t: int) -> None:
+        """Note step `t` for running trials whose measured robots are all in the region."""
+        self.first_all = np.where((self.first_all < 0) & all_in & self.active, t, self.first_all)
+
+    def stop(self, done: np.ndarray, t: int) -> None:
+        """Stop the running trials where `done` holds, at step `t`."""
+        done = done & self.active
+        if _any(done):
+            self.steps_run = np.where(done, t, self.steps_run)
+            self.active = self.active & ~done
+            self.everyone, self._hist = False, None
+
+    def enter(self, new_state: np.ndarray) -> bool:
+        """Move robots into their new states; whether any changed."""
+        changed = new_state != self.state
+        if not _any(changed):
+            return False
+        self.time_in = np.where(changed, 0, self.time_in)
+        self.state = new_state
+        self.urging = self._urges[new_state]
+        self._hist = None
+        return True
+
+    def count(self) -> None:
+        """The end of a step: agent-steps per state, and one more step in each state."""
+        if self._hist is None:
+            b, n_states = self.occupancy.shape
+            flat = (self._slots + self.state)[self.active].ravel()
+            self._hist = np.bincount(flat, minlength=b * n_states).reshape(b, n_states)
+        self.occupancy += self._hist
+        self.time_in = self.time_in + (1 if self.everyone else self.active[:, None])
+
+
 class Runtime:
     """Runs a compiled team on a target for B trials at once."""
 
@@ -234,19 +292,7 @@ class Runtime:
         self._tap, self._fired = rec.tap, rec.fired
         self._reset(b)
         small = self._small
-        state = np.zeros((b, n), dtype=np.int64)
-        for role in team.roles:
-            state[:, role.agents] = role.initial
-        time_in = np.zeros((b, n), dtype=np.int64)
-        urging = team.urges[state]
-        active = np.ones(b, dtype=bool)
-        everyone = True  # no trial has stopped yet
-        steps_run = np.full(b, steps)
-        first_all = np.full(b, -1)  # the first step with every measured robot in the region
-        n_states = len(team.state_names)
-        occupancy = np.zeros((b, n_states), dtype=np.int64)
-        slot_base = np.arange(b)[:, None] * n_states
-        hist = None  # agents per state in each running trial, [B, S]; recounted on change
+        trials = _Trials(team, b, steps)
         meas, region = team.measure_agents, team.measure_region
         n_meas = meas.stop - meas.start
         r2 = region.radius**2
@@ -254,105 +300,82 @@ class Runtime:
             pos = self.target.sense()
             done = None  # [B] whether the stopping condition holds, where there is one
             if small is not None:  # (one trial, running: plain Python values, no arrays)
-                s = small.sense(pos, state, urging, time_in, t)
+                s = small.sense(pos, trials.state, trials.urging, trials.time_in, t)
                 count = small.inside(s)
-                if n_meas and count == n_meas and first_all[0] < 0:
-                    first_all[0] = t
+                if n_meas and count == n_meas and trials.first_all[0] < 0:
+                    trials.first_all[0] = t
                 if team.stop_when is not None and all(small.holds(team.stop_when, s)):
                     done = np.ones(1, dtype=bool)
             else:
-                p = self._sense(pos, state, urging, time_in, t)
+                p = self._sense(pos, trials.state, trials.urging, trials.time_in, t)
                 rel = pos[:, meas] - region.center
                 rx, ry = rel[..., 0], rel[..., 1]
                 inside = np.add.reduce(rx * rx + ry * ry <= r2, axis=1)
                 if n_meas:
-                    first_all = np.where(
-                        (first_all < 0) & (inside == n_meas) & active, t, first_all
-                    )
+                    trials.arrived(inside == n_meas, t)
                 if team.stop_when is not None:
                     done = np.logical_and.reduce(team.stop_when(p), axis=1)
-            if done is not None and _any(done & active):
-                done = done & active
-                steps_run = np.where(done, t, steps_run)
-                active = active & ~done
-                everyone, hist = False, None
+            if done is not None:
+                trials.stop(done, t)
             rec.positions(pos)
-            if t == steps or not (everyone or _any(active)):
-                rec.last(t, pos, state)
+            if t == steps or not trials.running():
+                rec.last(t, pos, trials.state)
                 in_region = inside if small is None else np.array([count])
                 break
             # Stopped trials keep their last state, as they would if they had run alone.
-            if small is not None:  # one trial, running: the same step on Python values
-                new_state, states = small.transitions(s, rec.fired)
-                fired = rec.fired
+            fired = rec.fired
+            if small is not None:
+                new_state, states = small.transitions(s, fired)
             else:
                 if self.asynchronous:
-                    new_state, turn_sums = self._one_at_a_time(p, state, urging, time_in, active)
+                    new_state, turn_sums = self._one_at_a_time(p, trials)
                 else:
-                    new_state = self._transitions(p, state)
-                fired = rec.fired
-                if not everyone:
-                    new_state = np.where(active[:, None], new_state, state)
+                    new_state = self._transitions(p, trials.state)
+                if not trials.everyone:
+                    new_state = np.where(trials.active[:, None], new_state, trials.state)
                     if fired is not None:
-                        fired = np.where(active[:, None], fired, -1).astype(np.int16)
-            if new_state is not None:
-                changed = new_state != state
-                if _any(changed):
-                    time_in = np.where(changed, 0, time_in)
-                    state = new_state
-                    urging = team.urges[state]
-                    hist = None
-                    self._which = {}
-            rec.states(state, fired)
-            # Under asynchronous updates the robots have moved already, each at its turn.
+                        fired = np.where(trials.active[:, None], fired, -1).astype(np.int16)
+            if new_state is not None and trials.enter(new_state):
+                self._which = {}
+            rec.states(trials.state, fired)
             velocity: np.ndarray | None = None
             if small is not None:
                 sums, velocity = small.vectors(s, states, rec.tap)
-                rec.vectors(sums, active)
+                rec.vectors(sums, trials.active)
+            elif self.asynchronous:  # the robots have moved already, each at its turn
+                rec.vectors(turn_sums, trials.active)
             else:
-                summed = turn_sums if self.asynchronous else self._vectors(p, state)
-                rec.vectors(summed, active)
-                if not self.asynchronous:
-                    velocity = to_velocity(summed, self.motion)
-            rec.watched(t, pos, state, fired)
+                summed = self._vectors(p, trials.state)
+                rec.vectors(summed, trials.active)
+                velocity = to_velocity(summed, self.motion)
+            rec.watched(t, pos, trials.state, fired)
             if velocity is not None:
-                self.target.act(velocity, active)
-            if hist is None:
-                flat = (slot_base + state)[active].ravel()
-                hist = np.bincount(flat, minlength=b * n_states).reshape(b, n_states)
-            occupancy += hist
-            time_in = time_in + (1 if everyone else active[:, None])
+                self.target.act(velocity, trials.active)
+            trials.count()
             if on_step is not None:
-                on_step(t, active)
-        steps_run = np.where(active, t, steps_run)
+                on_step(t, trials.active)
         self._tap = self._fired = None
         return RunResult(
             seed=self.seed,
             trials=self.trials,
             step_limit=steps,
-            steps_run=steps_run,
-            all_in_step=first_all,
+            steps_run=np.where(trials.active, t, trials.steps_run),
+            all_in_step=trials.first_all,
             in_region=in_region,
             n_measured=n_meas,
-            occupancy=occupancy,
+            occupancy=trials.occupancy,
             state_names=team.state_names,
             **rec.traces(),
         )
 
-    def _one_at_a_time(
-        self,
-        p: Percepts,
-        state: np.ndarray,
-        urging: np.ndarray,
-        time_in: np.ndarray,
-        active: np.ndarray,
-    ) -> tuple[np.ndarray, np.ndarray]:
+    def _one_at_a_time(self, p: Percepts, trials: _Trials) -> tuple[np.ndarray, np.ndarray]:
         """Asynchronous updates: the robots of each trial take turns, in a random order drawn
         anew each step; each senses the moves made before its turn, steps its FSA and moves.
 
         Returns the states after every robot's turn (the robots have moved) and the vectors
         each robot summed at its turn (its terms are left in `_tap`, when recording).
         """
+        state, urging, time_in, active = trials.state, trials.urging, trials.time_in, trials.active
         b, n = state.shape
         sums = np.zeros((b, n, 2))
         tap, taken = self._tap, self._fired
