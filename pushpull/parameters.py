@@ -19,7 +19,11 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # annotations only: this module needs the standard library alone
+    from _typeshed import DataclassInstance
+    from typing_extensions import TypeIs
 
 #: The constraints `param` accepts, as pydantic's `Field` names them.
 CONSTRAINTS = frozenset({"gt", "ge", "lt", "le", "min_length", "max_length", "allow_inf_nan"})
@@ -53,8 +57,13 @@ def as_dict(params: Any) -> dict[str, Any]:
 
 def given(params: Any) -> dict[str, Any]:
     """The values that differ from their defaults (what a diagram or a summary shows)."""
-    if not dataclasses.is_dataclass(params) or isinstance(params, type):
-        return params.model_dump(exclude_defaults=True)
+    if dataclasses.is_dataclass(params) and not isinstance(params, type):
+        return _given_fields(params)
+    return params.model_dump(exclude_defaults=True)  # a pydantic model: the older form
+
+
+def _given_fields(params: DataclassInstance) -> dict[str, Any]:
+    """`given` for a dataclass declaration."""
     out = {}
     for f in dataclasses.fields(params):
         value = getattr(params, f.name)
@@ -70,6 +79,6 @@ def given(params: Any) -> dict[str, Any]:
     return out
 
 
-def is_declaration(cls: Any) -> bool:
+def is_declaration(cls: Any) -> TypeIs[type[DataclassInstance]]:
     """Whether `cls` declares parameters the way this module describes (a dataclass)."""
     return isinstance(cls, type) and dataclasses.is_dataclass(cls)

@@ -44,11 +44,13 @@ def params_model(declaration: type) -> type[BaseModel]:
         declaration(**{name: getattr(self, name) for name in fields})
         return self
 
-    return create_model(  # type: ignore[call-overload, no-any-return]
+    return create_model(
         declaration.__name__,
         __config__=ConfigDict(extra="forbid", defer_build=True),
         __module__=declaration.__module__,
-        __validators__={"_checked": model_validator(mode="after")(_checked)},
+        # pydantic's stubs type __validators__ as plain callables, while its documented use
+        # (and this one) passes what the decorators return, descriptor proxies.
+        __validators__={"_checked": model_validator(mode="after")(_checked)},  # type: ignore[dict-item]
         **fields,
     )
 
@@ -57,6 +59,8 @@ def from_model(declaration: type, validated: BaseModel) -> Any:
     """The declaration's instance holding what its model validated."""
     if isinstance(declaration, type) and issubclass(declaration, BaseModel):
         return validated
+    if not is_declaration(declaration):
+        raise TypeError(f"{declaration!r} is not a dataclass of parameters")
     return declaration(
         **{f.name: getattr(validated, f.name) for f in dataclasses.fields(declaration)}
     )

@@ -74,12 +74,13 @@ def json_schema(kind: str, registry: Registry | None = None) -> dict[str, Any]:
     from pushpull.experiment.spec import ExperimentSpec
 
     registry = registry or default_registry()
-    model = {
+    models: dict[str, type[BaseModel]] = {
         "mission": MissionSpec,
         "assemblage": AssemblageSpec,
         "scenario": ScenarioSpec,
         "experiment": ExperimentSpec,
-    }[kind]
+    }
+    model = models[kind]
     defs: dict[str, Any] = {}
     schema = _inline(model, defs)
     if kind in ("mission", "scenario"):

@@ -11,7 +11,7 @@ import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 from yaml.composer import Composer
@@ -23,6 +23,9 @@ from yaml.scanner import Scanner
 
 from pushpull.errors import Problem, SpecError
 from pushpull.spec.reading import DOCUMENT_LIMIT, article, display_path, read_text
+
+if TYPE_CHECKING:
+    from pydantic import BaseModel
 
 Path_ = tuple[str | int, ...]
 
@@ -390,6 +393,6 @@ def _near(key: str, fields: list[str]) -> bool:
     )
 
 
-def required_fields(model: type) -> list[str]:
+def required_fields(model: type[BaseModel]) -> list[str]:
     """The names under which a pydantic model's required fields are written."""
     return [f.alias or n for n, f in model.model_fields.items() if f.is_required()]
