@@ -26,12 +26,15 @@ class Trigger(Bound[P]):
     `stateful` with `reset`, and `draws`.
     """
 
-    name: ClassVar[str]
+    #: How missions refer to it: set on the class (a stand-in for a trigger not at hand, which
+    #: only describes it, sets it on the instance).
+    name: str
     Params: ClassVar[type[Any]] = NoParams
     formula: ClassVar[str] = ""
     #: True when the output depends on earlier calls (a history of positions): the runtime then
     #: calls the trigger every step, whether or not a robot is in its transition's source state.
-    stateful: ClassVar[bool] = False
+    #: Set on the class, or on the instance where it depends on the parameters (as `Combined`).
+    stateful: bool = False
     #: Uniform random numbers in [0, 1) this trigger needs per robot per step. The runtime draws
     #: them from each trial's own stream and hands them over as
     #: `p.uniform[:, self.agents, self.first_draw : self.first_draw + self.draws]`.
@@ -509,7 +512,7 @@ class MovedLess(Trigger[MovedLessParams]):
         self.reset(0)
 
     def reset(self, batch: int) -> None:
-        self._ring = None  # positions of the last `steps` steps, by step % steps
+        self._ring: np.ndarray | None = None  # positions of the last `steps` steps, by step % steps
         self._at = np.full(self.params.steps, -1)  # the step each slot holds
         self._last = -1
 
@@ -615,7 +618,7 @@ class Combined(Trigger):
 
 
 COMBINATORS = ("any_of", "all_of", "not")
-BUILTIN_TRIGGERS = [
+BUILTIN_TRIGGERS: list[type[Trigger[Any]]] = [
     Urged,
     RoleState,
     RoleAbsent,
@@ -649,32 +652,31 @@ class InScope(Trigger):
     def reset(self, batch: int) -> None:
         self.inner.reset(batch)
         self._step = -1
-        self._clock = self._state = self._time = self._inside = None
+        # At step `_step`: the outer state's clock, the state, the time in it and whether
+        # inside the scope, [B, n] each; None before the first call.
+        self._last: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def __call__(self, p: Percepts) -> np.ndarray:
         state = p.state[:, self.agents]
         time = p.time_in_state[:, self.agents]
         inside = np.isin(state, self.scope)
-        if self._clock is None or p.step < self._step or self._clock.shape != state.shape:
+        last = self._last
+        if last is None or p.step < self._step or last[0].shape != state.shape:
             clock = time
         elif p.step == self._step:
-            clock = self._clock
+            clock = last[0]
         else:
             # An inner move restarts the state's clock; the outer state's runs on (one step).
-            changed = state != self._state
-            moved_inside = changed & self._inside & inside
+            last_clock, last_state, last_time, last_inside = last
+            changed = state != last_state
+            moved_inside = changed & last_inside & inside
             clock = np.where(
                 changed,
-                np.where(moved_inside, self._clock + 1, time),
-                self._clock + time - self._time,
+                np.where(moved_inside, last_clock + 1, time),
+                last_clock + time - last_time,
             )
-        self._step, self._clock, self._state, self._time, self._inside = (
-            p.step,
-            clock,
-            state,
-            time,
-            inside,
-        )
+        self._step = p.step
+        self._last = (clock, state, time, inside)
         view = copy.copy(p)
         view.time_in_state = p.time_in_state.copy()
         view.time_in_state[:, self.agents] = clock

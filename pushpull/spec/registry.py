@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import os
 import re
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from functools import cache
 from typing import TYPE_CHECKING, Any
@@ -29,6 +29,9 @@ from pushpull.spec.entrypoints import EntryPoint, entry_points
 
 if TYPE_CHECKING:
     import importlib.metadata as md
+
+    from pushpull.behaviors.base import Behavior
+    from pushpull.triggers import Trigger
 
 GROUPS = {"behavior": "pushpull.behaviors", "trigger": "pushpull.triggers"}
 KINDS = tuple(GROUPS)
@@ -118,16 +121,16 @@ def contract_problems(kind: str, obj: Any) -> list[str]:
     elif kind == "trigger" and name in COMBINATOR_NAMES:
         out.append(f"the name '{name}' is reserved for combining triggers")
     params = getattr(obj, "Params", None)
-    legacy = isinstance(params, type) and issubclass(params, BaseModel)
-    if not (legacy or is_declaration(params)):
+    if isinstance(params, type) and issubclass(params, BaseModel):  # the older declaration
+        if params.model_config.get("extra") != "forbid":
+            out.append(
+                f"`Params` of {obj.__qualname__} must set model_config = "
+                "ConfigDict(extra='forbid') so that a misspelt parameter is an error"
+            )
+    elif not is_declaration(params):
         out.append(
             f"`Params` of {obj.__qualname__} must be a dataclass of pushpull.parameters.param "
             "fields (see docs/plugins.md)"
-        )
-    elif legacy and params.model_config.get("extra") != "forbid":
-        out.append(
-            f"`Params` of {obj.__qualname__} must set model_config = ConfigDict(extra='forbid') "
-            "so that a misspelt parameter is an error"
         )
     if obj.__call__ is base.__call__:
         out.append(f"class {obj.__qualname__} must define __call__(self, percepts)")
@@ -204,7 +207,7 @@ class Registry:
             for obj in _builtins(kind):
                 if obj.name not in declared_by_pushpull:
                     ep = EntryPoint(
-                        obj.name, _source(obj), group, DISTRIBUTION, _own_version(), lambda o=obj: o
+                        obj.name, _source(obj), group, DISTRIBUTION, _own_version(), _at_hand(obj)
                     )
                     entry = self._load_one(kind, ep)
                     if entry is not None:
@@ -235,15 +238,18 @@ class Registry:
         try:
             obj = ep.load()
         except Exception as exc:  # a plugin's import may fail in any way
-            return fail(f"failed to import: {type(exc).__name__}: {exc}")
+            fail(f"failed to import: {type(exc).__name__}: {exc}")
+            return None
         reasons = contract_problems(kind, obj)
         if reasons:
-            return fail(f"is not a valid {kind}: " + "; ".join(reasons))
+            fail(f"is not a valid {kind}: " + "; ".join(reasons))
+            return None
         if obj.name != ep.name:
-            return fail(
+            fail(
                 f"the entry point is named '{ep.name}' but the class's name is '{obj.name}'; "
                 "missions use the class's name, so make the two the same"
             )
+            return None
         return Entry(obj.name, kind, obj, ep.provider, ep.version, ep.value)
 
     def get(self, kind: str, name: str, also_known: Iterable[str] = ()) -> Entry:
@@ -263,6 +269,11 @@ class Registry:
         )
 
 
+def _at_hand(obj: object) -> Callable[[], object]:
+    """An entry point's `load` for an object already imported."""
+    return lambda: obj
+
+
 def _source(obj: Any) -> str:
     return f"{obj.__module__}:{obj.__qualname__}"
 
@@ -276,7 +287,7 @@ def _own_version() -> str:
         return "(not installed)"
 
 
-def _builtins(kind: str) -> list[type]:
+def _builtins(kind: str) -> list[type[Behavior[Any]]] | list[type[Trigger[Any]]]:
     if kind == "behavior":
         from pushpull.behaviors import BUILTIN_BEHAVIORS
 
