@@ -71,23 +71,28 @@ class Wander(Behavior[WanderParams]):
         self.stateful = not self.every_step
 
     def reset(self, batch: int) -> None:
-        self.direction = None
+        self.direction: np.ndarray | None = None  # the directions held
         self.held: list[Vec] | None = None  # the kernel's directions
 
     def __call__(self, p: Percepts) -> np.ndarray:
         u = p.noise[:, self.agents]
         # Under a fixed hold directions are drawn only at steps 0, h, 2h, ... (h = persistence
         # + 1); a step asked again (robots moving one at a time) gets the same answer.
-        held = self.params.hold == "fixed" and self.direction is not None
-        if held and p.step % (int(self.params.persistence) + 1):
-            return self.direction
+        direction = self.direction
+        if (
+            self.params.hold == "fixed"
+            and direction is not None
+            and p.step % (int(self.params.persistence) + 1)
+        ):
+            return direction
         fresh = noise_directions(u)
-        if self.direction is None or self.every_step or self.params.hold == "fixed":
-            self.direction = fresh
+        if direction is None or self.every_step or self.params.hold == "fixed":
+            direction = fresh
         else:
             redraw = u[..., 1] < 1.0 / self.params.persistence
-            self.direction = np.where(redraw[..., None], fresh, self.direction)
-        return self.direction
+            direction = np.where(redraw[..., None], fresh, direction)
+        self.direction = direction
+        return direction
 
     def kernel(self, s: ScalarPercepts) -> list[Vec]:
         prm = self.params

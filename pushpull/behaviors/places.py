@@ -203,19 +203,22 @@ class SwirlObstacle(Behavior[SwirlObstacleParams]):
         return self.world.has_obstacles
 
     def reset(self, batch: int) -> None:
-        self.last = None
-        self.heading = None
+        # The positions at the last call and the headings; both None before the first.
+        self.last: np.ndarray | None = None
+        self.heading: np.ndarray | None = None
 
     def __call__(self, p: Percepts) -> np.ndarray:
         pos = p.pos[:, self.agents]
-        if self.heading is None:
-            self.heading = np.zeros(pos.shape)
-            self.heading[..., 0] = 1.0
+        heading, last = self.heading, self.last
+        if heading is None or last is None:
+            heading = np.zeros(pos.shape)
+            heading[..., 0] = 1.0
         else:
-            step, length = unit(pos - self.last)
-            self.heading = np.where((length > EPS)[..., None], step, self.heading)
+            step, length = unit(pos - last)
+            heading = np.where((length > EPS)[..., None], step, heading)
+        self.heading = heading
         self.last = pos.copy()
-        hx, hy = self.heading[..., 0], self.heading[..., 1]
+        hx, hy = heading[..., 0], heading[..., 1]
         out = np.zeros(pos.shape)
         prm = self.params
         for c, radius in zip(self.world.obstacle_centers, self.world.obstacle_radii, strict=True):
