@@ -41,7 +41,7 @@ from pushpull.behaviors import (
     SwirlObstacle,
     Wander,
 )
-from pushpull.behaviors.base import has_kernel
+from pushpull.behaviors.base import Behavior, has_kernel
 from pushpull.errors import PushpullError
 from pushpull.runtime.scalarpercepts import ScalarPercepts, sight_of
 from pushpull.spec.parammodels import from_model, params_model
@@ -59,6 +59,7 @@ from pushpull.triggers import (
     RoleAbsent,
     RoleState,
     StateTable,
+    Trigger,
     Urged,
 )
 from pushpull.world import Percepts, Region, World
@@ -244,8 +245,10 @@ def _examples(cls: type, params) -> list[dict[str, Any]]:
     return [dict(e) for e in BUILTIN_EXAMPLES.get(cls, [{}])]
 
 
-def _check_params(cls: type, examples: list[dict], failures: list[str]) -> list[tuple[dict, Any]]:
-    declared = cls.Params
+def _check_params(
+    cls: type[Behavior[Any]] | type[Trigger[Any]], examples: list[dict], failures: list[str]
+) -> list[tuple[dict, Any]]:
+    declared: type = cls.Params  # as a plain type: mypy finds type[Any] not Hashable
     model = params_model(declared)
     for fname, info in model.model_fields.items():
         if not info.description:
@@ -310,6 +313,7 @@ def _run_checks(
     failures = contract_problems(kind, cls)
     if failures:
         raise ConformanceError(what, failures)
+    assert issubclass(cls, (Behavior, Trigger))  # what contract_problems has just checked
     what = f"{kind} '{cls.name}' ({cls.__module__}.{cls.__qualname__})"
     own_world = world is not None
     if world is None or states is None:
@@ -575,7 +579,7 @@ def _output_problem(kind: str, out: Any, shape: tuple) -> str:
 
 
 def _trigger_text_problems(trig: Any, world: World) -> list[str]:
-    out = []
+    out: list[str] = []
     text, ok = _call(trig.describe, "describe()", out)
     if ok and not (isinstance(text, str) and text.strip()):
         out.append(f"describe() returned {text!r}; it must be a short non-empty label")
