@@ -62,9 +62,10 @@ def compile_trigger(
         kids = [
             compile_trigger(c, world, agents, states, registry, problems) for c in node.children
         ]
-        if any(k is None for k in kids):
+        bound = [k for k in kids if k is not None]
+        if len(bound) < len(kids):
             return None
-        return Combined(node.name, kids, agents.stop - agents.start)
+        return Combined(node.name, bound, agents.stop - agents.start)
     cls = registry.get("trigger", node.name).obj
     where = Origin(node.origin.doc, (*node.origin.path, node.name))
     return _bind(cls, node.params, world, agents, where, problems, states)
@@ -133,7 +134,9 @@ def compile_team(scenario: Scenario, registry: Registry | None = None) -> Team:
             if key not in bound:
                 bound[key] = compile_trigger(ft.node, world, agents, table, registry, problems)
             trig = bound[key]
-            if trig is not None and ft.scope:
+            if trig is None:
+                continue  # its problem is recorded, and no team is built
+            if ft.scope:
                 # `after` and the like count the time since the sub-mission's state was entered.
                 scope = np.array([ids[role][s] for s in ft.scope])
                 trig = scoped.setdefault((key, ft.scope), InScope(trig, scope, agents))

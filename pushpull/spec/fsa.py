@@ -210,7 +210,7 @@ def mission_graph(
         return bound.get(id(node)) or unbound_trigger(node, registry)
 
     spec = mission.spec
-    g = nx.DiGraph(
+    g: nx.DiGraph[str] = nx.DiGraph(
         kind="mission",
         role=spec.role,
         initial=spec.initial,
@@ -259,6 +259,7 @@ def _add_mission(
             "leaving": 0,
         }
         if sub is None:
+            assert st.assemblage is not None  # a state runs an assemblage or a sub-mission
             asm = m.assemblages[st.assemblage]
             g.add_node(
                 node,
