@@ -163,6 +163,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         if frames is not None:
             print(f"wrote      {args.animate} ({frames} frames)")
         if args.record is not None:
+            assert result.trace_pos is not None  # the run was recorded (`record`)
             print(f"wrote      {args.record} ({result.trace_pos.shape[0]} steps, for Foxglove)")
     return 0
 

@@ -56,7 +56,7 @@ def describe_params(model: type[BaseModel]) -> list[ParamInfo]:
         if f.default is not PydanticUndefined:
             default = repr(f.default)
         elif f.default_factory is not None:
-            default = repr(f.default_factory())
+            default = repr(f.get_default(call_default_factory=True))
         else:
             default = "required"
         limits = []

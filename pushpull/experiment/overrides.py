@@ -20,7 +20,7 @@ import types
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pydantic import BaseModel
 
@@ -31,6 +31,9 @@ from pushpull.spec.reading import read_bytes
 from pushpull.spec.registry import Registry, UnknownName
 from pushpull.spec.yamlio import Located
 from pushpull.triggers import COMBINATORS
+
+if TYPE_CHECKING:
+    from typing_extensions import TypeIs
 
 KINDS = {"scenario": ScenarioSpec, "mission": MissionSpec, "assemblage": AssemblageSpec}
 PREFIXES = {"missions": "mission", "assemblages": "assemblage"}
@@ -110,7 +113,7 @@ def _unwrap(tp: Any, node: Any) -> Any:
     return tp
 
 
-def _is_model(tp: Any) -> bool:
+def _is_model(tp: Any) -> TypeIs[type[BaseModel]]:
     return isinstance(tp, type) and issubclass(tp, BaseModel)
 
 
@@ -191,7 +194,8 @@ def resolve(
     Returns (container, key, the resolved path with list indices as ints); raises _PathError
     with a message saying what is wrong.
     """
-    node, tp = data, KINDS[kind]
+    node = data
+    tp: object = KINDS[kind]  # a type form: a model, list[...], dict[...], Annotated, ...
     at: tuple = ()
     for depth, seg in enumerate(segments):
         last = depth == len(segments) - 1
@@ -312,8 +316,10 @@ class SettingsHook:
         out = []
         for i, s in enumerate(self.settings):
             seen = self.names.get(s.kind)
-            if i in self.applied or not seen:
-                continue  # applied, or loading stopped before files of that kind were read
+            if i in self.applied or not seen or s.name is None:
+                # applied, or loading stopped before files of that kind were read; a scenario
+                # setting names no role or assemblage (nor does `names` keep any for it)
+                continue
             what = "role" if s.kind == "mission" else "assemblage"
             out.append(
                 s.problem(
