@@ -38,6 +38,7 @@ elementwise operations on the same numbers.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from functools import lru_cache
 from typing import TYPE_CHECKING
 
@@ -70,6 +71,9 @@ SHARED_PAIRS = 8
 #: The radius handed to the KD-tree is widened by this factor, so that rounding in the tree's
 #: own distance arithmetic never drops a pair whose distance computed here is within radius.
 _WIDEN = 1.0 + 1e-9
+
+#: Offsets from j to i (x and y parts), distances and line of sight, one entry per pair.
+_Geometry = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
 def choose(n_agents: int, batch: int = 1) -> str:
@@ -136,16 +140,16 @@ def _dense_sight(pos, ox, oy, dist, obstacles: Obstacles) -> np.ndarray:
             reach = 2.0 * r if present is True else np.where(present, 2.0 * r, -np.inf)
             if present is not True:
                 reach = reach[:, :, None]
-            k = np.flatnonzero(both - dist <= reach + slack)
-            if len(k):
-                at = k // n  # the flat (trial, row) agent of each pair
-                seen = np.ones(len(k), dtype=bool)
+            near = np.flatnonzero(both - dist <= reach + slack)  # the pairs tested
+            if len(near):
+                at = near // n  # the flat (trial, row) agent of each pair
+                seen = np.ones(len(near), dtype=bool)
                 xs, ys = x.ravel()[at], y.ravel()[at]
                 if present is not True:  # each pair its trial's obstacle
-                    trial = k // (n * n)
+                    trial = near // (n * n)
                     cx, cy, r = cx[trial, 0], cy[trial, 0], r[trial, 0]
-                _hide(seen, xs, ys, -ox.ravel()[k], -oy.ravel()[k], [(cx, cy, r * r)])
-                flat[k] &= seen
+                _hide(seen, xs, ys, -ox.ravel()[near], -oy.ravel()[near], [(cx, cy, r * r)])
+                flat[near] &= seen
     visible.reshape(b, n * n)[:, :: n + 1] = False  # the diagonal
     return visible
 
@@ -289,6 +293,7 @@ class DensePairs(Pairs):
         if not np.logical_or.reduce(weight, axis=None):  # nothing to add: every sum is 0.0
             return np.zeros((self.batch, self.n, 2 if values is None else values.shape[2]))
         slot = _slots(self.batch, self.n, self.m)
+        parts: Sequence[np.ndarray]
         if values is None:
             parts = (self.ox, self.oy)
         else:
@@ -333,6 +338,7 @@ class SparsePairs(Pairs):
         return values[self.b, self.j]
 
     def sum(self, weight: np.ndarray, values: np.ndarray | None = None) -> np.ndarray:
+        parts: Sequence[np.ndarray]
         if values is None:
             parts = (self.ox, self.oy)
         else:
@@ -459,7 +465,7 @@ class SparseIndex:
         ]
         self._trees: dict = {}
         self._cache: dict = {}
-        self._flat = None
+        self._flat: tuple[np.ndarray, np.ndarray] | None = None
         self._compiled = gridsearch.available()
         self._gridded: dict[int, bool] = {}
 
@@ -475,7 +481,7 @@ class SparseIndex:
             ok = self._gridded[b] = gridsearch.finite(x, y)
         return (x, y) if ok else None
 
-    def _tree(self, key, b: int, idx: np.ndarray) -> cKDTree:
+    def _tree(self, key, b: int, idx: np.ndarray | slice) -> cKDTree:
         tree = self._trees.get((key, b))
         if tree is None:
             tree = self._trees[(key, b)] = _kdtree(self.pos[b, idx])
@@ -485,7 +491,7 @@ class SparseIndex:
         """The tree of all agents of trial `b`: one per step, shared by every query."""
         return self._tree(("s", 0, self.n, None), b, slice(0, self.n))
 
-    def _geometry(self, b: int, ai: np.ndarray, aj: np.ndarray) -> tuple:
+    def _geometry(self, b: int, ai: np.ndarray, aj: np.ndarray) -> _Geometry:
         """Offsets from agents `aj` to agents `ai` of trial `b`, distances and line of sight."""
         x, y = self._xy()
         if b:
@@ -498,7 +504,7 @@ class SparseIndex:
             _hide(visible, xi, yi, xj - xi, yj - yi, self._obstacles[b])
         return ox, oy, dist, visible
 
-    def _grid(self, b: int, reach: float, xy) -> gridsearch.Grid:
+    def _grid(self, b: int, reach: float, xy: tuple[np.ndarray, np.ndarray]) -> gridsearch.Grid:
         """A grid of every agent of trial `b` for searches within `reach`: one built this step
         for a reach between a quarter of this one and this one, else a new one with cells as
         wide as the reach (wider where the world is sparse; see gridsearch.Grid)."""
@@ -574,7 +580,7 @@ class SparseIndex:
         slot[ri] = np.arange(n)
         colpos = np.full(self.n, -1)
         colpos[ci] = np.arange(m)
-        parts = []
+        parts: list[tuple[int, np.ndarray, np.ndarray, *_Geometry]] = []  # (trial, i, j, ...)
         for b in range(self.batch):
             jl = np.arange(m) if among is None else np.flatnonzero(among[b, ci])
             if n == 0 or len(jl) == 0:
@@ -606,14 +612,14 @@ class SparseIndex:
             none = np.zeros(0, dtype=np.intp)
             return SparsePairs(self.batch, n, m, none, none, none, *self._geometry(0, none, none))
         if len(parts) == 1:
-            b, i, j, ox, oy, dist, visible = parts[0]
-            b = np.full(len(i), b)
+            trial, i, j, ox, oy, dist, visible = parts[0]
+            trials = np.full(len(i), trial)
         else:
-            b = np.concatenate([np.full(len(p[1]), p[0]) for p in parts])
+            trials = np.concatenate([np.full(len(p[1]), p[0]) for p in parts])
             i, j, ox, oy, dist, visible = (
                 np.concatenate([p[k] for p in parts]) for k in range(1, 7)
             )
-        return SparsePairs(self.batch, n, m, b, i, j, ox, oy, dist, visible)
+        return SparsePairs(self.batch, n, m, trials, i, j, ox, oy, dist, visible)
 
     def nearest(self, rows, cols, radius: float) -> tuple[np.ndarray, np.ndarray]:
         key = ("nearest", rows.start, rows.stop, _key(cols), radius)
@@ -653,7 +659,7 @@ class SparseIndex:
         order = order[order >= 0]
         kd, kj = np.empty((n, k)), np.empty((n, k), dtype=np.intp)
         kd[order], kj[order] = (
-            a.reshape(n, k)
+            np.asarray(a).reshape(n, k)  # arrays (the stubs allow scalars, for one point)
             for a in self._tree(ckey, b, ci).query(
                 self.pos[b, ri[order]], k=k, distance_upper_bound=reach
             )
