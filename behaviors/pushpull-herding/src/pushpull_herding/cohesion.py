@@ -9,6 +9,7 @@ import numpy as np
 from pushpull.behaviors import Behavior, unit
 from pushpull.parameters import param
 from pushpull.world import Percepts
+from pushpull_herding.group import weighted_sum
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -60,6 +61,6 @@ class Cohesion(Behavior):
         near = np.isfinite(d)
         count = near.sum(axis=2)
         w = near / np.maximum(count, 1)[..., None]
-        centre = np.einsum("bij,bjk->bik", w, p.pos[:, cols])
+        centre = weighted_sum(w, p.pos[:, cols])
         direction, _ = unit(centre - p.pos[:, me])
         return np.where((count > 0)[..., None], direction, 0.0)

@@ -66,6 +66,29 @@ def role_columns(world: World, role: str) -> slice:
     return world.roles[role]
 
 
+def weighted_sum(w: np.ndarray, pos: np.ndarray) -> np.ndarray:
+    """[B, n, 2] sum over j of w[b, i, j] * pos[b, j] ([B, n, m] weights, [B, m, 2] positions).
+
+    The terms are added one at a time from 0.0, column after column: np.bincount adds its
+    weights in input order, so a Python loop over the robots gives the same bits (einsum's and
+    sum's orders are not defined: sum adds pairwise beyond 8 terms).
+    """
+    b, n, m = w.shape
+    slot = np.arange(b * n).repeat(m)  # (trial, observer) of each term, columns in order
+    out = np.empty((b, n, 2))
+    for k in range(2):
+        terms = (w * pos[:, None, :, k]).ravel()
+        out[..., k] = np.bincount(slot, weights=terms, minlength=b * n).reshape(b, n)
+    return out
+
+
+def limits(spacing: float, m: int) -> np.ndarray:
+    """f(N) = spacing * N^(2/3), how far from the centroid a robot may be in a gathered group,
+    for N = 0 .. m: computed once by numpy for both forms (numpy's power and Python's do not
+    always round alike)."""
+    return spacing * np.arange(m + 1) ** (2.0 / 3.0)
+
+
 @dataclass
 class Group:
     """What each observer sees of the group, for B trials and n observers."""
@@ -96,10 +119,6 @@ class Group:
         d = np.sqrt(rel[..., 0] ** 2 + rel[..., 1] ** 2)
         return np.where(self.seen, d, np.inf).min(axis=2, initial=np.inf)
 
-    def threshold(self, spacing: float) -> np.ndarray:
-        """f(N) = spacing * N^(2/3): how far from the centroid a robot may be in a gathered group."""
-        return spacing * self.count ** (2.0 / 3.0)
-
 
 class GroupSense:
     """Binds GroupParams to a world and computes the Group each step."""
@@ -113,6 +132,8 @@ class GroupSense:
         )
         self.behind = params.stragglers == "behind"
         self.goal = region(world, params.goal, "goal").center if self.behind else None
+        # f(N) for every N there can be.
+        self.limits = limits(params.spacing, np.arange(world.n_agents)[self.cols].size)
 
     def __call__(self, p: Percepts) -> Group:
         me, cols = self.agents, self.cols
@@ -126,7 +147,7 @@ class GroupSense:
             seen = seen & outside[:, None, :]
         count = seen.sum(axis=2)
         w = seen / np.maximum(count, 1)[..., None]
-        centroid = np.einsum("bij,bjk->bik", w, pos)
+        centroid = weighted_sum(w, pos)
         candidates = seen
         if self.behind:
             ahead = self.goal - centroid  # [B, n, 2]

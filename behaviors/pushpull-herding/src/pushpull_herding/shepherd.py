@@ -136,7 +136,7 @@ class GroupSplit(Trigger):
     def __call__(self, p: Percepts) -> np.ndarray:
         g = self.sense(p)
         _, d = g.furthest()
-        return (g.count > 0) & (d > g.threshold(self.params.spacing))
+        return (g.count > 0) & (d > self.sense.limits[g.count])
 
     def describe(self) -> str:
         return f"{self.params.role}s split"
