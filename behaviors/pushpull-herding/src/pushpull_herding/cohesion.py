@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pushpull.behaviors import Behavior, unit
+from pushpull.behaviors.base import indices, unit_xy
 from pushpull.parameters import param
 from pushpull.world import Percepts
 from pushpull_herding.group import weighted_sum
+
+if TYPE_CHECKING:
+    from pushpull.scalarpercepts import ScalarPercepts, Vec
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -45,6 +50,7 @@ class Cohesion(Behavior):
     def __init__(self, params, world, agents):
         super().__init__(params, world, agents)
         self.cols = self.columns(params.roles)
+        self.col_list = indices(self.cols, world.n_agents)  # the kernel's, as Python ints
 
     def __call__(self, p: Percepts) -> np.ndarray:
         me, cols = self.agents, self.cols
@@ -64,3 +70,31 @@ class Cohesion(Behavior):
         centre = weighted_sum(w, p.pos[:, cols])
         direction, _ = unit(centre - p.pos[:, me])
         return np.where((count > 0)[..., None], direction, 0.0)
+
+    def kernel(self, s: ScalarPercepts) -> list[Vec]:
+        _, _, d, seen = s.geometry()
+        x, y = s.x, s.y
+        sphere, k = self.params.sphere, self.params.neighbors
+        cols = self.col_list
+        out: list[Vec] = []
+        for i in range(self.agents.start, self.agents.stop):
+            di, vi = d[i], seen[i]
+            if sphere is None:
+                near = [j for j in cols if vi[j]]
+            else:
+                near = [j for j in cols if vi[j] and di[j] <= sphere]
+            if k is not None and len(near) > k:
+                # The k smallest distances, ties to the lower column (a stable sort, as
+                # __call__'s), then summed in column order.
+                near = sorted(sorted(near, key=di.__getitem__)[:k])
+            if not near:
+                out.append((0.0, 0.0))
+                continue
+            w = 1.0 / len(near)
+            cx = cy = 0.0
+            for j in near:  # one term at a time, in the robots' order
+                cx += w * x[j]
+                cy += w * y[j]
+            ux, uy, _ = unit_xy(cx - x[i], cy - y[i])
+            out.append((ux, uy))
+        return out

@@ -1,16 +1,27 @@
-"""The group a shepherd perceives: the seen marks, their centroid, and the furthest of them."""
+"""The group a shepherd perceives: the seen marks, their centroid, and the furthest of them.
+
+Each computation comes twice: batched on numpy arrays (`GroupSense.__call__`, `Group`) and for
+one trial on Python floats (`GroupSense.kernel`, `ScalarGroup`), for the behaviours' scalar
+kernels. The two give the same numbers bit for bit: the same IEEE operations in the same order,
+every sum over robots added one term at a time from 0.0 in the robots' order (`weighted_sum`).
+"""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
 from pushpull.behaviors import BindError
+from pushpull.behaviors.base import area_xy, indices
 from pushpull.errors import did_you_mean
 from pushpull.parameters import param
 from pushpull.world import Percepts, Region, World
+
+if TYPE_CHECKING:
+    from pushpull.scalarpercepts import ScalarPercepts
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -132,8 +143,13 @@ class GroupSense:
         )
         self.behind = params.stragglers == "behind"
         self.goal = region(world, params.goal, "goal").center if self.behind else None
-        # f(N) for every N there can be.
-        self.limits = limits(params.spacing, np.arange(world.n_agents)[self.cols].size)
+        # The kernel's numbers, as Python values (the regions and roles do not change).
+        self.col_list = indices(self.cols, world.n_agents)
+        self.ignore_area = None if self.ignore is None else area_xy(self.ignore)
+        self.goal_xy = None if self.goal is None else tuple(self.goal.tolist())
+        # f(N) for every N there can be: the same numbers for both forms.
+        self.limits = limits(params.spacing, len(self.col_list))
+        self.limit_list: list[float] = self.limits.tolist()
 
     def __call__(self, p: Percepts) -> Group:
         me, cols = self.agents, self.cols
@@ -155,3 +171,69 @@ class GroupSense:
             along = rel[..., 0] * ahead[:, :, None, 0] + rel[..., 1] * ahead[:, :, None, 1]
             candidates = seen & (along < 0.0)
         return Group(seen, count, centroid, pos, candidates)
+
+    def kernel(self, s: ScalarPercepts) -> list[ScalarGroup]:
+        """`__call__` for the one trial of `s` on Python floats: one ScalarGroup per observer."""
+        _, _, d, seen = s.geometry()
+        x, y = s.x, s.y
+        view = self.params.view
+        cols = self.col_list
+        if self.ignore_area is not None:
+            c0, c1, r2 = self.ignore_area
+            cols = [j for j in cols if (x[j] - c0) * (x[j] - c0) + (y[j] - c1) * (y[j] - c1) > r2]
+        out = []
+        for i in range(self.agents.start, self.agents.stop):
+            vi = seen[i]
+            if view is None:
+                members = [j for j in cols if vi[j]]
+            else:
+                di = d[i]
+                members = [j for j in cols if vi[j] and di[j] <= view]
+            count = len(members)
+            cx = cy = 0.0
+            if count:
+                w = 1.0 / count
+                for j in members:  # one term at a time, in the robots' order
+                    cx += w * x[j]
+                    cy += w * y[j]
+            candidates = members
+            if self.behind and count:
+                g0, g1 = self.goal_xy  # type: ignore[misc]
+                ax, ay = g0 - cx, g1 - cy
+                candidates = [j for j in members if (x[j] - cx) * ax + (y[j] - cy) * ay < 0.0]
+            out.append(ScalarGroup(count, cx, cy, members, candidates))
+        return out
+
+
+@dataclass
+class ScalarGroup:
+    """What one observer sees of the group in one trial, as Python values (Group's numbers)."""
+
+    count: int  # how many it counts (N)
+    cx: float  # their centre of mass (0 when none)
+    cy: float
+    members: list[int]  # the agent indices it counts, in order
+    candidates: list[int]  # those that can be stragglers
+
+    def furthest(self, x: list[float], y: list[float]) -> tuple[int | None, float]:
+        """The candidate furthest from the centroid (the first on a tie; None when there is no
+        candidate) and its distance (0 when none), as Group.furthest."""
+        best, at = -1.0, None
+        cx, cy = self.cx, self.cy
+        for j in self.candidates:
+            rx, ry = x[j] - cx, y[j] - cy
+            dj = math.sqrt(rx * rx + ry * ry)
+            if dj > best:
+                best, at = dj, j
+        return at, max(best, 0.0)
+
+    def closest(self, xi: float, yi: float, x: list[float], y: list[float]) -> float:
+        """The distance from (xi, yi) to the closest counted robot (inf when none), as
+        Group.closest."""
+        best = math.inf
+        for j in self.members:
+            rx, ry = x[j] - xi, y[j] - yi
+            dj = math.sqrt(rx * rx + ry * ry)
+            if dj < best:
+                best = dj
+        return best

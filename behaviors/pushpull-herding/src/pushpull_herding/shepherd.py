@@ -14,15 +14,28 @@ push them back (see missions/pusher_rear.yaml).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pushpull.behaviors import Behavior, unit
+from pushpull.behaviors.base import unit_xy
 from pushpull.parameters import param
 from pushpull.triggers import Trigger
 from pushpull.world import Percepts
-from pushpull_herding.group import Group, GroupParams, GroupSense, ShepherdParams, region
+from pushpull_herding.group import (
+    Group,
+    GroupParams,
+    GroupSense,
+    ScalarGroup,
+    ShepherdParams,
+    region,
+)
+
+if TYPE_CHECKING:
+    from pushpull.scalarpercepts import ScalarPercepts, Vec
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -53,6 +66,7 @@ class Drive(Behavior):
         super().__init__(params, world, agents)
         self.sense = GroupSense(params, world, agents)
         self.goal = region(world, params.goal, "goal").center
+        self.goal_xy = tuple(self.goal.tolist())  # the kernel's, as Python floats
 
     def __call__(self, p: Percepts) -> np.ndarray:
         g = self.sense(p)
@@ -61,6 +75,21 @@ class Drive(Behavior):
         away, _ = unit(g.centroid - self.goal)
         target = g.centroid + np.asarray(dist)[..., None] * away
         return _toward(target, p, self.agents, g, self.params.halt_within)
+
+    def kernel(self, s: ScalarPercepts) -> list[Vec]:
+        prm = self.params
+        g0, g1 = self.goal_xy
+        x, y = s.x, s.y
+        out: list[Vec] = []
+        for i, g in enumerate(self.sense.kernel(s), self.agents.start):  # one per observer
+            if not _moves(g, x[i], y[i], x, y, prm.halt_within):
+                out.append((0.0, 0.0))
+                continue
+            dist = prm.distance if prm.distance is not None else prm.spacing * math.sqrt(g.count)
+            ax, ay, _ = unit_xy(g.cx - g0, g.cy - g1)
+            ux, uy, _ = unit_xy((g.cx + dist * ax) - x[i], (g.cy + dist * ay) - y[i])
+            out.append((ux, uy))
+        return out
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -100,6 +129,22 @@ class Collect(Behavior):
         step = _toward(target, p, self.agents, g, self.params.halt_within)
         return np.where(g.candidates.any(axis=2)[..., None], step, 0.0)
 
+    def kernel(self, s: ScalarPercepts) -> list[Vec]:
+        prm = self.params
+        behind = prm.distance if prm.distance is not None else prm.spacing
+        x, y = s.x, s.y
+        out: list[Vec] = []
+        for i, g in enumerate(self.sense.kernel(s), self.agents.start):  # one per observer
+            at, _ = g.furthest(x, y)
+            if at is None or not _moves(g, x[i], y[i], x, y, prm.halt_within):
+                out.append((0.0, 0.0))
+                continue
+            fx, fy = x[at], y[at]
+            ox, oy, _ = unit_xy(fx - g.cx, fy - g.cy)
+            ux, uy, _ = unit_xy((fx + behind * ox) - x[i], (fy + behind * oy) - y[i])
+            out.append((ux, uy))
+        return out
+
 
 def _toward(target, p: Percepts, agents: slice, g: Group, halt_within: float | None):
     """1 toward `target`; 0 when nobody is counted or, with `halt_within`, someone is that close."""
@@ -109,6 +154,14 @@ def _toward(target, p: Percepts, agents: slice, g: Group, halt_within: float | N
     if halt_within is not None:
         move = move & (g.closest(pos) > halt_within)
     return np.where(move[..., None], direction, 0.0)
+
+
+def _moves(g: ScalarGroup, xi: float, yi: float, x: list, y: list, halt_within: float | None):
+    """`_toward`'s condition for one observer at (xi, yi): someone is counted and, with
+    `halt_within`, nobody counted is that close."""
+    if g.count == 0:
+        return False
+    return halt_within is None or g.closest(xi, yi, x, y) > halt_within
 
 
 class GroupSplit(Trigger):
@@ -137,6 +190,14 @@ class GroupSplit(Trigger):
         g = self.sense(p)
         _, d = g.furthest()
         return (g.count > 0) & (d > self.sense.limits[g.count])
+
+    def kernel(self, s: ScalarPercepts) -> list[bool]:
+        x, y, limit = s.x, s.y, self.sense.limit_list
+        out = []
+        for g in self.sense.kernel(s):
+            _, d = g.furthest(x, y)
+            out.append(g.count > 0 and d > limit[g.count])
+        return out
 
     def describe(self) -> str:
         return f"{self.params.role}s split"
