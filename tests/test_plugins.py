@@ -9,6 +9,7 @@ import subprocess
 import sys
 import textwrap
 import tomllib
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -16,12 +17,17 @@ import pytest
 
 from pushpull import DISTRIBUTION
 from pushpull.behaviors import BUILTIN_BEHAVIORS
+from pushpull.behaviors.base import has_kernel
 from pushpull.cli import main
+from pushpull.compile import compile_team
 from pushpull.errors import SpecError
+from pushpull.reference import REFERENCE_ENV
 from pushpull.registry import InvalidPlugin, NameClash, Registry, default_registry
 from pushpull.run import scenario_with_mission, simulate
+from pushpull.runtime import Runtime
+from pushpull.sim import Simulator
 from pushpull.spec import load_mission, load_scenario
-from pushpull.testing import check_behavior
+from pushpull.testing import check_behavior, check_trigger
 from pushpull.triggers import BUILTIN_TRIGGERS
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -458,11 +464,10 @@ def test_the_herding_scenario_is_the_default_world_with_another_team(root):
     assert herding.team["mark"].count == 12
 
 
-@pytest.mark.parametrize("mission", ["pusher.yaml", "pusher_rear.yaml"])
-def test_the_shepherd_collects_a_split_group_first(write, mission):
-    """Marks placed in two groups: once its pause is over, the shepherd collects at once."""
+def _split_scenario(write, mission: str) -> Path:
+    """Twelve marks in two groups 30 m apart, no shill, and the shepherd of `mission`."""
     points = [[30.0, 40.0 + 0.5 * i] for i in range(6)] + [[30.0, 10.0 + 0.5 * i] for i in range(6)]
-    path = write(
+    return write(
         "scenarios/split.yaml",
         f"""
         name: split
@@ -487,7 +492,12 @@ def test_the_shepherd_collects_a_split_group_first(write, mission):
         steps: 200
         """,
     )
-    scenario = load_scenario(path)
+
+
+@pytest.mark.parametrize("mission", ["pusher.yaml", "pusher_rear.yaml"])
+def test_the_shepherd_collects_a_split_group_first(write, mission):
+    """Marks placed in two groups: once its pause is over, the shepherd collects at once."""
+    scenario = load_scenario(_split_scenario(write, mission))
     team, result = simulate(scenario, seed=0, trials=2, record=True)
     pusher = next(r for r in team.roles if r.name == "pusher")
     states = result.trace_state[:, :, pusher.agents.start]  # [T+1, B] global state ids
@@ -513,6 +523,164 @@ def test_cohesive_marks_stay_closer_than_the_papers(root):
         centre = marks.mean(axis=2, keepdims=True)
         radius[variant] = float(np.linalg.norm(marks - centre, axis=-1).max(axis=2).mean())
     assert radius["cohesive"] < 0.8 * radius["paper"], radius
+
+
+# --- the example plugin's scalar kernels -------------------------------------------------------
+HERDING_CLASSES = [
+    ("behavior", "Cohesion"),
+    ("behavior", "Drive"),
+    ("behavior", "Collect"),
+    ("trigger", "group_split"),
+]
+
+#: Parameters each herding class is checked with beside its `examples`: every option, and the
+#: branches its kernel takes (nobody counted, a region that empties the group, k >= the seen).
+KERNEL_PARAMS = {
+    "Cohesion": [
+        {},
+        {"sphere": 5.0, "neighbors": 2},
+        {"neighbors": 1, "roles": ["mark", "pusher"]},
+        {"neighbors": 12},
+        {"roles": ["pusher"]},
+    ],
+    "Drive": [
+        {"stragglers": "behind", "ignore_in": "start"},
+        {"distance": 0.0, "halt_within": 3.0, "view": 40.0, "goal": "start"},
+        {"role": "shill", "spacing": 3.5},
+    ],
+    "Collect": [
+        {},
+        {"ignore_in": "start", "halt_within": 3.0},
+        {"distance": 0.0, "view": 15.0, "stragglers": "behind", "goal": "start"},
+    ],
+    "group_split": [
+        {},
+        {"ignore_in": "start", "spacing": 0.5},
+        {"role": "shill", "stragglers": "behind", "view": 15.0},
+    ],
+}
+
+
+def _herding_class(kind: str, name: str) -> type:
+    return default_registry().get(kind, name).obj
+
+
+@pytest.mark.parametrize("role", ["mark", "pusher"])
+@pytest.mark.parametrize(("kind", "name"), HERDING_CLASSES, ids=[n for _, n in HERDING_CLASSES])
+def test_the_example_plugins_kernels_give_their_call_s_numbers(kind, name, role):
+    """check_behavior / check_trigger compare each kernel with its __call__ byte for byte, over
+    the standard world's random scenes and a crowd of 80 marks."""
+    cls = _herding_class(kind, name)
+    assert has_kernel(cls)
+    params = [*cls.examples, *KERNEL_PARAMS[name]]
+    report = (check_behavior if kind == "behavior" else check_trigger)(cls, params, role=role)
+    assert sum(c.startswith("kernel equal") for c in report.checks) == len(params)
+
+
+@pytest.mark.parametrize(("kind", "name"), HERDING_CLASSES, ids=[n for _, n in HERDING_CLASSES])
+def test_the_example_plugins_kernels_give_their_call_s_numbers_in_the_herding_world(kind, name):
+    """The same in the herding scenario's world (no obstacle, 12 marks), as its missions use them."""
+    team = compile_team(load_scenario(HERDING / "scenarios" / "herding.yaml"))
+    cls = _herding_class(kind, name)
+    params = [*cls.examples, *KERNEL_PARAMS[name]]
+    check = check_behavior if kind == "behavior" else check_trigger
+    role = "mark" if name == "Cohesion" else "pusher"
+    report = check(cls, params, role=role, world=team.world, states=team.states)
+    assert sum(c.startswith("kernel equal") for c in report.checks) == len(params)
+
+
+def test_the_centroids_are_summed_in_the_robots_order():
+    """weighted_sum, the plugin's centroid, adds one term at a time in column order: what the
+    kernels repeat in Python (numpy's sum would add pairwise over this many columns)."""
+    from pushpull_herding.group import weighted_sum
+
+    rng = np.random.default_rng(3)
+    w = rng.uniform(0.0, 1.0, (3, 4, 100)) * (rng.random((3, 4, 100)) < 0.7)
+    pos = rng.uniform(-250.0, 250.0, (3, 110, 2))[:, 5:105]  # a view, as p.pos[:, cols] is
+    want = np.zeros((3, 4, 2))
+    for b, i, k in np.ndindex(3, 4, 2):
+        acc = 0.0
+        for j in range(100):
+            acc += float(w[b, i, j]) * float(pos[b, j, k])
+        want[b, i, k] = acc
+    assert weighted_sum(w, pos).tobytes() == want.tobytes()
+    assert weighted_sum(w[:, :, :0], pos[:, :0]).tobytes() == np.zeros((3, 4, 2)).tobytes()
+
+
+#: What a run records: compared byte for byte between the two paths.
+RUN_FIELDS = (
+    "trace_pos",
+    "trace_state",
+    "trace_fired",
+    "trace_terms",
+    "trace_total",
+    "occupancy",
+    "steps_run",
+    "all_in_step",
+    "in_region",
+)
+
+
+def _both_paths(scenario, monkeypatch) -> dict:
+    """One trial of `scenario` on the default path and with PUSHPULL_REFERENCE=1: for each,
+    the runtime's path, the result (every robot's vectors recorded) and how often each herding
+    class's __call__ ran."""
+    calls: Counter = Counter()
+    for kind, name in HERDING_CLASSES:
+        cls = _herding_class(kind, name)
+
+        def counted(self, p, _call=cls.__call__, _name=name):
+            calls[_name] += 1
+            return _call(self, p)
+
+        monkeypatch.setattr(cls, "__call__", counted)
+    out = {}
+    for path, env in (("default", "0"), ("reference", "1")):
+        monkeypatch.setenv(REFERENCE_ENV, env)
+        calls.clear()
+        team = compile_team(scenario)
+        seed, trials = scenario.spec.seed, [0]
+        rt = Runtime(team, Simulator(scenario.spec, team.world, seed, trials), seed, trials)
+        vectors = list(range(team.world.n_agents))
+        result = rt.run(scenario.spec.steps, record=True, vectors=vectors)
+        out[path] = (rt.path, result, dict(calls))
+    return out
+
+
+def _assert_same(runs: dict) -> None:
+    (_, fast, _), (_, ref, _) = runs["default"], runs["reference"]
+    for f in RUN_FIELDS:
+        a, b = getattr(ref, f), getattr(fast, f)
+        assert a.dtype == b.dtype and a.shape == b.shape, f
+        assert a.tobytes() == b.tobytes(), f"{f} differs"
+
+
+def test_the_herding_scenario_runs_on_the_scalar_path_with_the_numpy_paths_numbers(monkeypatch):
+    """One trial of scenarios/herding.yaml takes the small-team path, computes the plugin's
+    classes by their kernels (their __call__ never runs), and records what the numpy path
+    records, byte for byte, to the end of the run."""
+    scenario = load_scenario(HERDING / "scenarios" / "herding.yaml")
+    runs = _both_paths(scenario, monkeypatch)
+    assert [runs[k][0] for k in ("default", "reference")] == ["scalar", "numpy"]
+    assert runs["default"][2] == {}
+    assert {"Cohesion", "Drive", "group_split"} <= runs["reference"][2].keys()
+    _assert_same(runs)
+    _, result, _ = runs["default"]
+    assert result.steps_run[0] < scenario.spec.steps and result.in_region[0] == 12
+
+
+@pytest.mark.parametrize("mission", ["pusher.yaml", "pusher_rear.yaml"])
+def test_the_collecting_shepherd_runs_on_the_scalar_path_with_the_numpy_paths_numbers(
+    write, monkeypatch, mission
+):
+    """The same where the shepherd collects (in the herding scenario's trial the group never
+    splits): Collect's kernel in a run."""
+    scenario = load_scenario(_split_scenario(write, mission))
+    runs = _both_paths(scenario, monkeypatch)
+    assert [runs[k][0] for k in ("default", "reference")] == ["scalar", "numpy"]
+    assert runs["default"][2] == {}
+    assert runs["reference"][2]["Collect"] > 50
+    _assert_same(runs)
 
 
 # --- the tutorial in docs/plugins.md is run as written ----------------------------------------
