@@ -4,6 +4,9 @@
 role: sentry
 description: Patrol, pursue marks that come close, and guard the goal at the end.
 assemblages: [../../assemblages, ../../assemblages/gallery]
+params:
+  range: 15.0     # how close a mark must come to interrupt the patrol (m)
+  clear: 25.0     # how far every mark must be for it to go back on patrol (m)
 initial: Patrol
 states:
   Patrol:
@@ -18,7 +21,7 @@ states:
 transitions:
   - from: Patrol
     to: Pursue
-    when: {near: {role: mark, range: 15.0, count: 1}}
+    when: {near: {role: mark, range: "${range}", count: 1}}
   - from: Pursue
     to: Patrol
-    when: {far: {role: mark, range: 25.0}}
+    when: {far: {role: mark, range: "${clear}"}}

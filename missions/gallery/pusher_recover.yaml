@@ -4,6 +4,9 @@
 role: pusher
 description: Push the marks to the goal; back off when stuck against the obstacle.
 assemblages: [../../assemblages, ../../assemblages/gallery]
+params:
+  stuck: 1.0      # moving less than this in 100 steps is being stuck (m)
+  obstacle: 12.0  # ... while this close to the obstacle's surface (m)
 initial: Pause
 states:
   Pause:
@@ -25,8 +28,8 @@ transitions:
     to: BackOff
     when:
       all_of:
-        - moved_less: {distance: 1.0, steps: 100}
-        - near_obstacle: {range: 12.0}
+        - moved_less: {distance: "${stuck}", steps: 100}
+        - near_obstacle: {range: "${obstacle}"}
   - from: BackOff
     to: PushToGoal
     when: {any_of: [{after: {steps: 80}}, {chance: {p: 0.02}}]}

@@ -5,6 +5,7 @@ description: Lead the marks through wp1 and wp2 to the goal, waiting for them at
 assemblages: [../../assemblages, ../../assemblages/gallery]
 params:
   gather: 2       # marks that must have caught up before going on
+  within: 10.0    # how close to the shill they must be (m)
 initial: Blend
 states:
   Blend:
@@ -30,8 +31,8 @@ transitions:
   - {from: ToWp1, to: AtWp1, when: {in_region: {region: wp1}}}
   - from: AtWp1
     to: ToWp2
-    when: {any_of: [{near: {role: mark, range: 10.0, count: "${gather}"}}, {after: {steps: 300}}]}
+    when: {any_of: [{near: {role: mark, range: "${within}", count: "${gather}"}}, {after: {steps: 300}}]}
   - {from: ToWp2, to: AtWp2, when: {in_region: {region: wp2}}}
   - from: AtWp2
     to: ToGoal
-    when: {any_of: [{near: {role: mark, range: 10.0, count: "${gather}"}}, {after: {steps: 300}}]}
+    when: {any_of: [{near: {role: mark, range: "${within}", count: "${gather}"}}, {after: {steps: 300}}]}

@@ -5,6 +5,7 @@ description: Guard the goal; pursue a mark that comes within range.
 assemblages: [../../assemblages, ../../assemblages/gallery]
 params:
   range: 15.0     # how close a mark must come to set the sentry off (m)
+  clear: 25.0     # how far every mark must be for it to go back to its post (m)
 initial: Guard
 states:
   Guard:
@@ -17,4 +18,4 @@ transitions:
     when: {near: {role: mark, range: "${range}", count: 1}}
   - from: Pursue
     to: Guard
-    when: {far: {role: mark, range: 25.0}}
+    when: {far: {role: mark, range: "${clear}"}}
