@@ -43,15 +43,12 @@ def _imports(tree: ast.Module, name: str, package: bool) -> list[str]:
     found: list[str] = []
 
     def visit(node: ast.AST) -> None:
+        children: list[ast.AST] = list(ast.iter_child_nodes(node))
         if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
-            for child in node.orelse:
-                visit(child)
-            return
-        if isinstance(node, ast.Try) and node.handlers:  # an import allowed to fail
-            for child in [*node.handlers, *node.orelse, *node.finalbody]:
-                visit(child)
-            return
-        if isinstance(node, ast.Import):
+            children = list(node.orelse)
+        elif isinstance(node, ast.Try) and node.handlers:  # an import allowed to fail
+            children = [*node.handlers, *node.orelse, *node.finalbody]
+        elif isinstance(node, ast.Import):
             found.extend(a.name for a in node.names)
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
@@ -61,7 +58,7 @@ def _imports(tree: ast.Module, name: str, package: bool) -> list[str]:
                 base = f"{parent}.{base}" if base else parent
             found.append(base)
             found.extend(f"{base}.{a.name}" for a in node.names)  # submodules imported by name
-        for child in ast.iter_child_nodes(node):
+        for child in children:
             visit(child)
 
     visit(tree)

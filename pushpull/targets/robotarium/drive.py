@@ -26,6 +26,7 @@ import sys
 import types
 import warnings
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -250,16 +251,16 @@ def _make_robotarium(rps: Rps, **kwargs):
 
     shim = types.ModuleType("matplotlib.patches")
     shim.__dict__.update(vars(mpatches))
-    shim.RegularPolygon = RegularPolygon
+    vars(shim)["RegularPolygon"] = RegularPolygon
     modules = [sys.modules.get(c.__module__) for c in rps.Robotarium.__mro__]
     patched = [m for m in modules if m is not None and getattr(m, "patches", None) is mpatches]
     for m in patched:
-        m.patches = shim
+        vars(m)["patches"] = shim
     try:
         return rps.Robotarium(**kwargs)
     finally:
         for m in patched:
-            m.patches = mpatches
+            vars(m)["patches"] = mpatches
 
 
 def draw_regions(robotarium, regions: dict[str, dict]) -> None:
@@ -319,6 +320,15 @@ def _number(value, least: float) -> float | None:
     return value if math.isfinite(value) and value >= least else None
 
 
+def _first(robotarium, names: tuple[str, ...], least: float) -> float | None:
+    """The first of the attributes `names` that holds a limit (see `_number`), or None."""
+    for name in names:
+        value = _number(getattr(robotarium, name, None), least)
+        if value is not None:
+            return value
+    return None
+
+
 @dataclass(frozen=True)
 class Limits:
     """The robots' physical limits and the library's rules, read from the Robotarium object.
@@ -343,20 +353,19 @@ class Limits:
     @classmethod
     def of(cls, robotarium, library: str = "the installed rps") -> Limits:
         """The limits a Robotarium object states (raises RpsMissing naming what it lacks)."""
-        values, missing = {}, []
+        values: dict[str, Any] = {}
+        missing: list[str] = []
         for key, names in LIMIT_NAMES.items():
-            got = [_number(getattr(robotarium, n, None), 1e-12) for n in names]
-            got = [g for g in got if g is not None]
-            if got:
-                values[key] = got[0]
+            got = _first(robotarium, names, 1e-12)
+            if got is not None:
+                values[key] = got
             else:
                 missing.append(" or ".join(names))
-        rule = {}
+        rule: dict[str, float] = {}
         for key, names in COLLISION_NAMES.items():
-            got = [_number(getattr(robotarium, n, None), 0.0) for n in names]
-            got = [g for g in got if g is not None]
-            if got:
-                rule[key] = got[0]
+            got = _first(robotarium, names, 0.0)
+            if got is not None:
+                rule[key] = got
         if len(rule) == 2:
             values.update(rule)
         elif "robot_diameter" in values:
@@ -386,6 +395,8 @@ def _boundaries(robotarium) -> tuple | None:
     """(x, y, width, height) of the arena, from 2.x's BOUNDARIES or the older `boundaries`."""
     for name, corners in (("BOUNDARIES", True), ("boundaries", False)):
         b = getattr(robotarium, name, None)
+        if b is None:
+            continue
         try:
             v = [float(e) for e in b]
         except (TypeError, ValueError):

@@ -15,11 +15,12 @@ from typing import Any
 
 import jinja2
 
+from pushpull.behaviors import Behavior
 from pushpull.cli.tracecompare import RUN_FILE, RUN_FORMAT
 from pushpull.errors import Problem, SpecError
 from pushpull.outputs.files import write_atomic
 from pushpull.parameters import is_declaration
-from pushpull.runtime.bundle import Unbundlable, modules
+from pushpull.runtime.bundle import Module, Unbundlable, modules
 from pushpull.runtime.program import program_data
 from pushpull.spec.compile import Team, compile_team
 from pushpull.spec.models import Mission, Scenario, TriggerNode
@@ -33,6 +34,7 @@ from pushpull.targets.robotarium.target import (
     startup_seed,
 )
 from pushpull.targets.simulate import world_info
+from pushpull.triggers import Trigger
 
 TEMPLATES = Path(__file__).resolve().parents[2] / "templates" / "robotarium"
 #: The files an export writes into its folder.
@@ -49,9 +51,13 @@ ROOTS = [
 ]
 
 
-def _classes(team: Team) -> list[type]:
+#: A behaviour's or a trigger's class.
+Bindable = type[Behavior[Any]] | type[Trigger[Any]]
+
+
+def _classes(team: Team) -> list[Bindable]:
     """Every behaviour and trigger class the team binds."""
-    found: dict[type, None] = {}
+    found: dict[Bindable, None] = {}
     for role in team.roles:
         for asm in role.assemblages:
             found.update((type(b), None) for b in asm.behaviors)
@@ -98,7 +104,7 @@ def _refuse(scenario: Scenario, cls: type, why: str) -> SpecError:
     return SpecError([Problem(at.file, at.line, at.col, why)])
 
 
-def _carried(scenario: Scenario, team: Team) -> list:
+def _carried(scenario: Scenario, team: Team) -> list[Module]:
     """The modules the script carries; a located error for a class that cannot travel."""
     classes = _classes(team)
     for cls in classes:
