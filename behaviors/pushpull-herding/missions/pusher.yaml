@@ -3,6 +3,8 @@
 role: pusher
 description: Wait behind the group, then drive it to the goal, collecting stragglers whenever it splits.
 assemblages: [../assemblages/drive.yaml, ../assemblages/collect.yaml, ../../../assemblages/hold.yaml]
+params:
+  spacing: 2.0    # group_split's r_a: split beyond spacing * N^(2/3) from the centroid (m)
 initial: Pause
 states:
   Pause:
@@ -28,7 +30,7 @@ transitions:
     when: {all_in_region: {role: mark, region: goal}}
   - from: PushToGoal
     to: Collect
-    when: {group_split: {role: mark, ignore_in: goal, spacing: 2.0}}
+    when: {group_split: {role: mark, ignore_in: goal, spacing: "${spacing}"}}
   - from: Collect
     to: PushToGoal
-    when: {not: {group_split: {role: mark, ignore_in: goal, spacing: 2.0}}}
+    when: {not: {group_split: {role: mark, ignore_in: goal, spacing: "${spacing}"}}}
