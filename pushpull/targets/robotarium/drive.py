@@ -263,8 +263,10 @@ def _make_robotarium(rps: Rps, **kwargs):
             vars(m)["patches"] = mpatches
 
 
-def draw_regions(robotarium, regions: dict[str, dict]) -> None:
-    """Outline `regions` ({name: {center, radius}}) on the Robotarium's figure, if it has one.
+def draw_regions(robotarium, regions: dict[str, dict], obstacles: list[dict] | None = None) -> None:
+    """Outline `regions` ({name: {center, radius}}) and fill `obstacles` ([{center, radius}])
+    on the Robotarium's figure, if it has one: the testbed projects the figure onto its floor,
+    so that the robots' virtual obstacles show there and in the video.
 
     2.x keeps its axes as `_axes_handle`, the 2020 library and 1.x as `axes`.
     """
@@ -277,6 +279,8 @@ def draw_regions(robotarium, regions: dict[str, dict]) -> None:
     for name, region in regions.items():
         axes.add_patch(Circle(region["center"], region["radius"], fill=False, ls="--", ec="0.5"))
         axes.annotate(name, region["center"], ha="center", va="center", color="0.4")
+    for obstacle in obstacles or []:
+        axes.add_patch(Circle(obstacle["center"], obstacle["radius"], fc="0.8", ec="0.4"))
 
 
 def _call(factory, **kwargs):

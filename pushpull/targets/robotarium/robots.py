@@ -40,7 +40,8 @@ class RobotariumRobots:
     their starts where the library left them short; `poses` calls `get_poses()` once per
     `step()`; `drive` applies the barrier certificate, the si-to-uni mapping and the wheel
     limits (`drive.Driver`) and steps. Nothing sleeps unless `real_time`. `keep` keeps every
-    pose read, in `read`.
+    pose read, in `read`. With `show`, the figure outlines `regions` and fills `obstacles`
+    ([{center, radius}]).
     """
 
     def __init__(
@@ -57,11 +58,13 @@ class RobotariumRobots:
         margin: float = WHEEL_MARGIN,
         on_limits: Callable[[Limits], None] | None = None,
         keep: bool = False,
+        obstacles: list[dict] | None = None,
     ):
         self.rps = rps
         self.initial = np.asarray(poses, dtype=float)
         self.bounds = tuple(bounds)
         self.regions = regions
+        self.obstacles = obstacles or []
         self.startup_seed = startup_seed
         self.show = show
         self.real_time = real_time
@@ -110,7 +113,7 @@ class RobotariumRobots:
             margin=self.margin,
         )
         if self.show:
-            draw_regions(self.robotarium, self.regions)
+            draw_regions(self.robotarium, self.regions, self.obstacles)
         self.get_poses_calls = 1
         self.step_calls = 0
         self.read = []

@@ -144,6 +144,10 @@ class RobotariumTarget(HardwareTarget):
             barrier_gain=barrier_gain,
             margin=margin,
             on_limits=lambda limits: check_start(scenario, world, poses, limits, safety_radius),
+            obstacles=[
+                {"center": c, "radius": float(r)}
+                for c, r in zip(world.obstacle_centers, world.obstacle_radii, strict=True)
+            ],
         )
         super().__init__(robots)
         self.robots = robots
