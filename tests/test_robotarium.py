@@ -349,6 +349,25 @@ def test_show_draws_and_moves_the_robots():
     )
 
 
+def test_show_draws_the_obstacles_the_robots_avoid():
+    """The testbed projects the figure onto its floor: a virtual obstacle shows there."""
+    import matplotlib
+    from matplotlib.patches import Circle
+
+    matplotlib.use("Agg")
+    scenario = load_scenario(ROOT / "scenarios/robotarium/gallery/stuck.yaml")
+    team, target = robotarium_target(scenario, show=True)
+    Runtime(team, target, 1, [0]).run(1)
+    r = target.robotarium
+    axes = getattr(r, "_axes_handle", None) or r.axes
+    drawn = [
+        (tuple(p.center), p.radius, p.get_fill()) for p in axes.patches if isinstance(p, Circle)
+    ]
+    assert ((0.1, 0.0), 0.3, True) in drawn  # the obstacle, filled
+    assert ((0.9, 0.0), 0.35, False) in drawn  # the goal, outlined
+    assert "obstacles=[" in render(scenario, steps=10)["main.py"]
+
+
 def test_exact_command_with_the_papers_mark_mission_runs():
     out = _cli(
         "mission", "run", "missions/mark.yaml", "--scenario", "scenarios/robotarium.yaml",
@@ -683,3 +702,87 @@ def test_a_class_that_cannot_travel_is_refused_at_its_line(monkeypatch):
     problem = caught.value.problems[0]
     assert problem.line > 0 and "pydantic model" in problem.message
     assert problem.file.endswith(".yaml") and "assemblages" in problem.file
+
+
+# A plugin whose module needs, through a helper module of its own, a library the Robotarium
+# lacks (imported inside a function, so that the test can import the plugin here).
+_UNBUNDLED = {
+    "__init__.py": "",
+    "helper.py": "def scale(v):\n    import not_on_the_robotarium  # noqa: F401\n\n    return v\n",
+    "behave.py": (
+        "from pushpull.behaviors import Repel\n"
+        "from unbundled import helper\n\n\n"
+        "class Nudge(Repel):\n"
+        '    name = "Nudge"\n\n'
+        "    def __call__(self, p):\n"
+        "        return helper.scale(super().__call__(p))\n"
+    ),
+    "settle.py": (
+        "from pushpull.triggers import AllInRegion\n"
+        "from unbundled import helper\n\n\n"
+        "class Settled(AllInRegion):\n"
+        '    name = "settled"\n\n'
+        "    def __call__(self, p):\n"
+        "        return helper.scale(super().__call__(p))\n"
+    ),
+}
+
+
+@pytest.fixture
+def unbundled(tmp_path, monkeypatch):
+    """A registry with the plugin's behaviour Nudge and trigger settled."""
+    import importlib
+
+    from pushpull.spec.registry import Registry
+
+    for name, text in _UNBUNDLED.items():
+        (tmp_path / "plugin" / "unbundled").mkdir(parents=True, exist_ok=True)
+        (tmp_path / "plugin" / "unbundled" / name).write_text(text)
+    monkeypatch.syspath_prepend(str(tmp_path / "plugin"))
+    reg = Registry()
+    reg.load_entry_points()
+    reg.register("behavior", importlib.import_module("unbundled.behave").Nudge, "unbundled")
+    reg.register("trigger", importlib.import_module("unbundled.settle").Settled, "unbundled")
+    yield reg
+    for name in [m for m in sys.modules if m == "unbundled" or m.startswith("unbundled.")]:
+        del sys.modules[name]
+
+
+def _line_of(path: Path, text: str) -> tuple[int, int]:
+    for i, line in enumerate(path.read_text().splitlines(), 1):
+        if text in line:
+            return i, line.index(text) + 1
+    raise AssertionError(f"{text!r} not in {path}")
+
+
+def test_an_import_the_robotarium_lacks_is_refused_where_its_class_is_used(write, unbundled):
+    """Behind a helper module of the plugin: located at the behaviour's line and at the stop
+    condition's trigger, naming the modules that lead to the import."""
+    for f in (ROOT / "scenarios/robotarium/assemblages").glob("*.yaml"):
+        write(f"asm/{f.name}", f.read_text())
+    push = (ROOT / "scenarios/robotarium/assemblages/push_to_goal.yaml").read_text()
+    asm = write(
+        "asm/push_to_goal.yaml", push.replace("- behavior: Repel\n", "- behavior: Nudge\n", 1)
+    )
+    data = yaml.safe_load(SCENARIO.read_text())
+    for role in data["team"].values():
+        role["mission"] = str(ROOT / "scenarios" / role["mission"])
+    data["assemblages"] = [str(asm.parent)]
+    sc = load_scenario(write("nudge.yaml", yaml.safe_dump(data, sort_keys=False)), unbundled)
+    with pytest.raises(SpecError) as err:
+        render(sc, registry=unbundled)
+    (p,) = err.value.problems
+    assert (Path(p.file).name, p.line, p.col) == ("push_to_goal.yaml", *_line_of(asm, "Nudge"))
+    assert (
+        "'not_on_the_robotarium' (imported by unbundled.helper, which unbundled.behave imports)"
+        in p.message
+    )
+
+    data["assemblages"] = [str(ROOT / "scenarios/robotarium/assemblages")]
+    data["stop_when"] = {"settled": {"role": "mark", "region": "goal"}}
+    path = write("settled.yaml", yaml.safe_dump(data, sort_keys=False))
+    with pytest.raises(SpecError) as err:
+        render(load_scenario(path, unbundled), registry=unbundled)
+    (p,) = err.value.problems
+    assert (Path(p.file).name, p.line, p.col) == ("settled.yaml", *_line_of(path, "settled:"))
+    assert "which unbundled.settle imports" in p.message

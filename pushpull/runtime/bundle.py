@@ -28,11 +28,15 @@ class Module:
 
 
 class Unbundlable(PushpullError):
-    """A module to carry imports something the target does not provide."""
+    """A module to carry imports something the target does not provide.
 
-    def __init__(self, module: str, imported: str):
+    `chain`: the modules through which a root came to need it, from that root to `module`.
+    """
+
+    def __init__(self, module: str, imported: str, chain: tuple[str, ...] = ()):
         self.module = module
         self.imported = imported
+        self.chain = chain or (module,)
         super().__init__(f"{module} imports {imported}")
 
 
@@ -73,6 +77,20 @@ def modules(roots: list[str], ours: set[str], provided: set[str]) -> list[Module
     """
     out: dict[str, Module] = {}
     todo = list(roots)
+    first = set(roots)
+    via: dict[str, str] = {}  # a module -> the module that first led to it (not for roots)
+
+    def need(wanted: str, by: str) -> None:
+        if wanted not in first:
+            via.setdefault(wanted, by)
+        todo.append(wanted)
+
+    def chain(name: str) -> tuple[str, ...]:
+        found = [name]
+        while found[-1] in via and via[found[-1]] not in found:
+            found.append(via[found[-1]])
+        return tuple(reversed(found))
+
     while todo:
         name = todo.pop()
         if name in out or name.split(".")[0] not in ours:
@@ -87,11 +105,12 @@ def modules(roots: list[str], ours: set[str], provided: set[str]) -> list[Module
         source = Path(spec.origin).read_text(encoding="utf-8")
         out[name] = Module(name, package, source)
         parts = name.split(".")
-        todo.extend(".".join(parts[:k]) for k in range(1, len(parts)))
+        for k in range(1, len(parts)):
+            need(".".join(parts[:k]), name)
         for imported in _imports(ast.parse(source), name, package):
             top = imported.split(".")[0]
             if top in ours:
-                todo.append(imported)
+                need(imported, name)
             elif top and top not in sys.stdlib_module_names and top not in provided:
-                raise Unbundlable(name, imported)
+                raise Unbundlable(name, imported, chain(name))
     return sorted(out.values(), key=lambda m: (m.name.count("."), m.name))

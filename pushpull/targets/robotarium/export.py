@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +25,7 @@ from pushpull.runtime.bundle import Module, Unbundlable, modules
 from pushpull.runtime.program import program_data
 from pushpull.spec.compile import Team, compile_team
 from pushpull.spec.models import Mission, Scenario, TriggerNode
+from pushpull.spec.registry import Registry
 from pushpull.targets.robotarium.drive import Limits, startup_spacing
 from pushpull.targets.robotarium.target import (
     BARRIER_GAIN,
@@ -69,13 +71,20 @@ def _classes(team: Team) -> list[Bindable]:
 
 
 def _where(scenario: Scenario, cls: type) -> Problem:
-    """The first place a file names `cls` (an assemblage's behaviour, a mission's trigger)."""
+    """The first place a file names `cls` (an assemblage's behaviour, a mission's or the
+    scenario's trigger)."""
     name = getattr(cls, "name", cls.__name__)
 
-    def nodes(node: TriggerNode):
+    def nodes(node: TriggerNode) -> Iterator[TriggerNode]:
         yield node
         for child in node.children:
             yield from nodes(child)
+
+    def in_trigger(top: TriggerNode | None) -> Problem | None:
+        for node in [] if top is None else nodes(top):
+            if node.name == name and node.params is not None:
+                return node.origin.problem("", (name,), key=True)
+        return None
 
     def search(mission: Mission) -> Problem | None:
         for asm in mission.assemblages.values():
@@ -83,9 +92,9 @@ def _where(scenario: Scenario, cls: type) -> Problem:
                 if term.use.behavior == name:
                     return term.origin.problem("", ("behavior",))
         for top in mission.triggers:
-            for node in nodes(top):
-                if node.name == name and node.params is not None:
-                    return node.origin.problem("", (name,), key=True)
+            found = in_trigger(top)
+            if found is not None:
+                return found
         for sub in mission.subs.values():
             found = search(sub)
             if found is not None:
@@ -96,6 +105,9 @@ def _where(scenario: Scenario, cls: type) -> Problem:
         found = search(mission)
         if found is not None:
             return found
+    found = in_trigger(scenario.stop_when)
+    if found is not None:
+        return found
     return Problem(str(scenario.file), 0, 0, "")
 
 
@@ -121,14 +133,20 @@ def _carried(scenario: Scenario, team: Team) -> list[Module]:
     try:
         return modules(roots, ours, PROVIDED)
     except Unbundlable as exc:
-        owner = next((c for c in classes if c.__module__ == exc.module), classes[0])
-        raise _refuse(
-            scenario,
-            owner,
-            f"the exported script would need {exc.imported!r} (imported by {exc.module}), "
-            "which the Robotarium does not provide (it has numpy, scipy, matplotlib, cvxopt, "
-            "PyYAML, networkx and Jinja2)",
-        ) from None
+        # The class whose module led to the import (through the helper modules it imports),
+        # to locate the error where a file names that class.
+        owner = next((c for m in exc.chain for c in classes if c.__module__ == m), None)
+        how = ", ".join(
+            [f"imported by {exc.chain[-1]}", *(f"which {m} imports" for m in exc.chain[-2::-1])]
+        )
+        why = (
+            f"the exported script would need {exc.imported!r} ({how}), which the Robotarium "
+            "does not provide (it has numpy, scipy, matplotlib, cvxopt, PyYAML, networkx and "
+            "Jinja2)"
+        )
+        if owner is None:  # pushpull's own run-time modules: nothing in the user's files
+            raise SpecError([Problem(str(scenario.file), 0, 0, why)]) from None
+        raise _refuse(scenario, owner, why) from None
 
 
 def _literal(value: Any) -> str:
@@ -136,9 +154,18 @@ def _literal(value: Any) -> str:
     return repr(json.dumps(value, sort_keys=False))
 
 
-def render(scenario: Scenario, seed: int | None = None, steps: int | None = None) -> dict[str, str]:
-    """The files of a submission, by name: main.py and README.md."""
-    team = compile_team(scenario)
+def render(
+    scenario: Scenario,
+    seed: int | None = None,
+    steps: int | None = None,
+    registry: Registry | None = None,
+) -> dict[str, str]:
+    """The files of a submission, by name: main.py and README.md.
+
+    `registry`: where the behaviours and triggers are found (the installed ones by default),
+    as for `compile_team`.
+    """
+    team = compile_team(scenario, registry)
     spec = scenario.spec
     seed = spec.seed if seed is None else seed
     steps = spec.steps if steps is None else steps
@@ -188,11 +215,15 @@ def render(scenario: Scenario, seed: int | None = None, steps: int | None = None
 
 
 def export(
-    scenario: Scenario, out: Path, seed: int | None = None, steps: int | None = None
+    scenario: Scenario,
+    out: Path,
+    seed: int | None = None,
+    steps: int | None = None,
+    registry: Registry | None = None,
 ) -> list[Path]:
     """Write main.py and README.md into `out`; return their paths."""
     written = []
-    for name, text in render(scenario, seed, steps).items():
+    for name, text in render(scenario, seed, steps, registry).items():
         path = Path(out) / name
         write_atomic(path, text.encode())
         written.append(path)
