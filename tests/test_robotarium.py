@@ -704,10 +704,38 @@ def test_a_class_that_cannot_travel_is_refused_at_its_line(monkeypatch):
     assert problem.file.endswith(".yaml") and "assemblages" in problem.file
 
 
-# A plugin whose module needs, through a helper module of its own, a library the Robotarium
-# lacks (imported inside a function, so that the test can import the plugin here).
+# A plugin whose modules need, through a helper module of its own, a library the Robotarium
+# lacks (imported inside a function, so that the test can import the plugin here), and whose
+# parameters are a tuple and an enum member.
 _UNBUNDLED = {
     "__init__.py": "",
+    "shaped.py": (
+        "import enum\n"
+        "from dataclasses import dataclass\n\n"
+        "import numpy as np\n\n"
+        "from pushpull.behaviors import Behavior\n"
+        "from pushpull.parameters import param\n\n\n"
+        "class Side(enum.Enum):\n"
+        '    LEFT = "left"\n\n\n'
+        "@dataclass(frozen=True, kw_only=True)\n"
+        "class LeanParams:\n"
+        '    toward: tuple[float, float] = param((1.0, 0.0), description="a direction")\n\n\n'
+        "@dataclass(frozen=True, kw_only=True)\n"
+        "class SidedParams:\n"
+        '    side: Side = param(Side.LEFT, description="a side")\n\n\n'
+        "class Lean(Behavior):\n"
+        '    name = "Lean"\n'
+        "    Params = LeanParams\n\n"
+        "    def __call__(self, p):\n"
+        "        out = np.zeros((p.pos.shape[0], self.n, 2))\n"
+        "        out[...] = self.params.toward\n"
+        "        return out\n\n\n"
+        "class Sided(Lean):\n"
+        '    name = "Sided"\n'
+        "    Params = SidedParams\n\n"
+        "    def __call__(self, p):\n"
+        "        return np.zeros((p.pos.shape[0], self.n, 2))\n"
+    ),
     "helper.py": "def scale(v):\n    import not_on_the_robotarium  # noqa: F401\n\n    return v\n",
     "behave.py": (
         "from pushpull.behaviors import Repel\n"
@@ -730,7 +758,7 @@ _UNBUNDLED = {
 
 @pytest.fixture
 def unbundled(tmp_path, monkeypatch):
-    """A registry with the plugin's behaviour Nudge and trigger settled."""
+    """A registry with the plugin's behaviours Nudge, Lean and Sided and its trigger settled."""
     import importlib
 
     from pushpull.spec.registry import Registry
@@ -743,6 +771,9 @@ def unbundled(tmp_path, monkeypatch):
     reg.load_entry_points()
     reg.register("behavior", importlib.import_module("unbundled.behave").Nudge, "unbundled")
     reg.register("trigger", importlib.import_module("unbundled.settle").Settled, "unbundled")
+    shaped = importlib.import_module("unbundled.shaped")
+    reg.register("behavior", shaped.Lean, "unbundled")
+    reg.register("behavior", shaped.Sided, "unbundled")
     yield reg
     for name in [m for m in sys.modules if m == "unbundled" or m.startswith("unbundled.")]:
         del sys.modules[name]
@@ -755,20 +786,28 @@ def _line_of(path: Path, text: str) -> tuple[int, int]:
     raise AssertionError(f"{text!r} not in {path}")
 
 
-def test_an_import_the_robotarium_lacks_is_refused_where_its_class_is_used(write, unbundled):
-    """Behind a helper module of the plugin: located at the behaviour's line and at the stop
-    condition's trigger, naming the modules that lead to the import."""
+def _with_term(write, registry, file: str, behavior: str, params: str = "{}"):
+    """The demonstration with `behavior` added to the scaled assemblage in `file`."""
     for f in (ROOT / "scenarios/robotarium/assemblages").glob("*.yaml"):
         write(f"asm/{f.name}", f.read_text())
-    push = (ROOT / "scenarios/robotarium/assemblages/push_to_goal.yaml").read_text()
-    asm = write(
-        "asm/push_to_goal.yaml", push.replace("- behavior: Repel\n", "- behavior: Nudge\n", 1)
-    )
+    text = (ROOT / "scenarios/robotarium/assemblages" / file).read_text()
+    term = f"  - behavior: {behavior}\n    gain: 0.1\n    params: {params}\n"
+    asm = write(f"asm/{file}", text.replace("  - behavior:", term + "  - behavior:", 1))
     data = yaml.safe_load(SCENARIO.read_text())
     for role in data["team"].values():
         role["mission"] = str(ROOT / "scenarios" / role["mission"])
     data["assemblages"] = [str(asm.parent)]
-    sc = load_scenario(write("nudge.yaml", yaml.safe_dump(data, sort_keys=False)), unbundled)
+    return (
+        load_scenario(write(f"{behavior}.yaml", yaml.safe_dump(data, sort_keys=False)), registry),
+        asm,
+        data,
+    )
+
+
+def test_an_import_the_robotarium_lacks_is_refused_where_its_class_is_used(write, unbundled):
+    """Behind a helper module of the plugin: located at the behaviour's line and at the stop
+    condition's trigger, naming the modules that lead to the import."""
+    sc, asm, data = _with_term(write, unbundled, "push_to_goal.yaml", "Nudge", "{sphere: 0.25}")
     with pytest.raises(SpecError) as err:
         render(sc, registry=unbundled)
     (p,) = err.value.problems
@@ -786,3 +825,18 @@ def test_an_import_the_robotarium_lacks_is_refused_where_its_class_is_used(write
     (p,) = err.value.problems
     assert (Path(p.file).name, p.line, p.col) == ("settled.yaml", *_line_of(path, "settled:"))
     assert "which unbundled.settle imports" in p.message
+
+
+def test_parameters_travel_as_plain_data_or_are_refused_at_their_line(write, unbundled):
+    """A tuple comes back a tuple; an enum member, which plain data cannot hold, is refused."""
+    sc, asm, _ = _with_term(write, unbundled, "go_to_goal.yaml", "Lean")
+    ns = _load_script_text(render(sc, steps=20, registry=unbundled)["main.py"], write)
+    again = ns["load_program"](ns["PROGRAM"])
+    lean = [b for r in again.roles for a in r.assemblages for b in a.behaviors if b.name == "Lean"]
+    assert lean and all(b.params.toward == (1.0, 0.0) for b in lean)
+    sc, asm, _ = _with_term(write, unbundled, "go_to_goal.yaml", "Sided")
+    with pytest.raises(SpecError) as err:
+        render(sc, registry=unbundled)
+    (p,) = err.value.problems
+    assert (Path(p.file).name, p.line, p.col) == ("go_to_goal.yaml", *_line_of(asm, "Sided"))
+    assert "its parameter 'side' holds Side <Side.LEFT: 'left'>" in p.message

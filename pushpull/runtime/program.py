@@ -22,6 +22,44 @@ from pushpull.world import Region, World
 
 #: The version of the layout below; `load_program` refuses another.
 FORMAT = 1
+#: How a parameter's tuple is written (JSON has lists only), so that it comes back a tuple.
+TUPLE = "__tuple__"
+
+
+class NotPlainData(ValueError):
+    """A parameter's value that plain data cannot hold (an enum member, a set, an array...)."""
+
+    def __init__(self, field: str, value: Any):
+        self.field = field
+        self.value = value
+        super().__init__(f"parameter {field!r} holds {type(value).__name__} {value!r}")
+
+
+def _encode(value: Any, field: str) -> Any:
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return value
+    if isinstance(value, tuple):
+        return {TUPLE: [_encode(v, field) for v in value]}
+    if isinstance(value, list):
+        return [_encode(v, field) for v in value]
+    if isinstance(value, dict) and all(isinstance(k, str) for k in value):
+        return {k: _encode(v, field) for k, v in value.items()}
+    raise NotPlainData(field, value)
+
+
+def _decode(value: Any) -> Any:
+    if isinstance(value, list):
+        return [_decode(v) for v in value]
+    if isinstance(value, dict):
+        if list(value) == [TUPLE]:
+            return tuple(_decode(v) for v in value[TUPLE])
+        return {k: _decode(v) for k, v in value.items()}
+    return value
+
+
+def params_data(params: Any) -> dict[str, Any]:
+    """A behaviour's or trigger's parameter values as plain data (raises NotPlainData)."""
+    return {k: _encode(v, k) for k, v in as_dict(params).items()}
 
 
 def class_path(cls: type) -> str:
@@ -53,7 +91,7 @@ def _trigger_data(trig: Trigger) -> dict[str, Any]:
         }
     return {
         "class": class_path(type(trig)),
-        "params": as_dict(trig.params),
+        "params": params_data(trig.params),
         "agents": _agents(trig.agents),
         "first_draw": trig.first_draw,
     }
@@ -98,7 +136,7 @@ def program_data(team: Team) -> dict[str, Any]:
                             {
                                 "class": class_path(type(b)),
                                 "gain": g,
-                                "params": as_dict(b.params),
+                                "params": params_data(b.params),
                                 "agents": _agents(b.agents),
                             }
                             for g, b in zip(a.gains, a.behaviors, strict=True)
@@ -129,7 +167,7 @@ def program_data(team: Team) -> dict[str, Any]:
 
 
 def _params(cls: type, values: dict[str, Any]) -> Any:
-    return cls.Params(**values)  # type: ignore[attr-defined]
+    return cls.Params(**{k: _decode(v) for k, v in values.items()})  # type: ignore[attr-defined]
 
 
 def _make_trigger(data: dict, world: World, table: StateTable) -> Trigger:

@@ -22,7 +22,7 @@ from pushpull.errors import Problem, SpecError
 from pushpull.outputs.files import write_atomic
 from pushpull.parameters import is_declaration
 from pushpull.runtime.bundle import Module, Unbundlable, modules
-from pushpull.runtime.program import program_data
+from pushpull.runtime.program import NotPlainData, params_data, program_data
 from pushpull.spec.compile import Team, compile_team
 from pushpull.spec.models import Mission, Scenario, TriggerNode
 from pushpull.spec.registry import Registry
@@ -149,6 +149,32 @@ def _carried(scenario: Scenario, team: Team) -> list[Module]:
         raise _refuse(scenario, owner, why) from None
 
 
+def _check_params(scenario: Scenario, team: Team) -> None:
+    """A located error for a parameter value the script's plain data cannot hold."""
+    bound: list[Behavior[Any] | Trigger[Any]] = []
+    for role in team.roles:
+        for asm in role.assemblages:
+            bound.extend(asm.behaviors)
+        for t in role.transitions:
+            bound.extend(t.trigger.leaves())
+    if team.stop_when is not None:
+        bound.extend(team.stop_when.leaves())
+    for obj in bound:
+        try:
+            params_data(obj.params)
+        except NotPlainData as exc:
+            shown = repr(exc.value)
+            shown = shown if len(shown) <= 60 else shown[:57] + "..."
+            raise _refuse(
+                scenario,
+                type(obj),
+                f"'{type(obj).name}' ({type(obj).__module__}): its parameter '{exc.field}' holds "
+                f"{type(exc.value).__name__} {shown}, which the exported script cannot carry: "
+                "it holds parameters as plain data (numbers, strings, None, lists, tuples, "
+                "mappings with string keys); declare the parameter as one of those",
+            ) from None
+
+
 def _literal(value: Any) -> str:
     """A Python string literal holding `value` as JSON (the script json.loads it)."""
     return repr(json.dumps(value, sort_keys=False))
@@ -174,6 +200,7 @@ def render(
     # The Robotarium runs rps 2.x, whose start-up phase must reach the starts.
     check_start(scenario, team.world, poses, limits, SAFETY_RADIUS, startup_spacing())
     carried = _carried(scenario, team)
+    _check_params(scenario, team)
     env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(TEMPLATES)),
         undefined=jinja2.StrictUndefined,
