@@ -288,6 +288,32 @@ def test_starts_the_startup_phase_cannot_reach_are_refused_naming_the_robots(wri
     assert not (sc.file.parent / "o" / "main.py").exists()
 
 
+def test_more_robots_than_the_robotarium_has_are_refused_at_the_team(write):
+    """21 robots, whose starts the start-up phase could reach: the Robotarium runs 20."""
+    data = yaml.safe_load(SCENARIO.read_text())
+    for role in data["team"].values():
+        role["mission"] = str(ROOT / "scenarios" / role["mission"])
+    data["assemblages"] = [str(ROOT / "scenarios" / a) for a in data["assemblages"]]
+    xs = (-1.35, -0.9, -0.45, 0.0, 0.45, 0.9, 1.35)
+    lattice = [[x, y] for y in (-0.75, -0.25, 0.25, 0.75) for x in xs]
+    data["team"]["mark"].update(
+        count=19, placement={"at": lattice[:19]}, attributes={"threshold": 1}
+    )
+    data["team"]["shill"]["placement"] = {"at": [lattice[19]]}
+    data["team"]["pusher"]["placement"] = {"at": [lattice[20]]}
+    path = write("crowd.yaml", yaml.safe_dump(data, sort_keys=False))
+    sc = load_scenario(path)
+    world = compile_team(sc).world
+    check_start(sc, world, start_poses(sc, world, 1), Limits(), startup=drive.startup_spacing())
+    with pytest.raises(SpecError) as err:
+        render(sc)
+    (p,) = err.value.problems
+    team_line = path.read_text().splitlines().index("team:") + 1
+    assert (p.file, p.line) == (str(path), team_line)
+    assert "the team has 21 robots (19 mark, 1 shill, 1 pusher)" in p.message
+    assert "at most 20" in p.message
+
+
 def test_shill_counts_of_the_variants():
     counts = {p.stem: load_scenario(p).spec.team["shill"].count for p in VARIANTS}
     assert counts == {"robotarium": 1, "no-shill": 0, "two-shills": 2}

@@ -43,6 +43,9 @@ TEMPLATES = Path(__file__).resolve().parents[2] / "templates" / "robotarium"
 EXPORT_FILES = ("main.py", "README.md")
 #: What the Robotarium's servers provide besides the standard library (its libraries.txt).
 PROVIDED = {"numpy", "scipy", "matplotlib", "cvxopt", "rps", "yaml", "networkx", "jinja2"}
+#: The most robots an experiment may ask for (the Robotarium's Python guide; its simulator
+#: takes 50).
+MAX_ROBOTS = 20
 #: The modules the script itself imports.
 ROOTS = [
     "pushpull.runtime.program",
@@ -195,6 +198,19 @@ def render(
     spec = scenario.spec
     seed = spec.seed if seed is None else seed
     steps = spec.steps if steps is None else steps
+    n = team.world.n_agents
+    if n > MAX_ROBOTS:
+        counts = ", ".join(f"{r.agents.stop - r.agents.start} {r.name}" for r in team.roles)
+        raise SpecError(
+            [
+                scenario.doc.problem(
+                    ("team",),
+                    f"the team has {n} robots ({counts}); the Robotarium runs at most "
+                    f"{MAX_ROBOTS}: lower the roles' counts",
+                    key=True,
+                )
+            ]
+        )
     poses = start_poses(scenario, team.world, seed)
     limits = Limits()
     # The Robotarium runs rps 2.x, whose start-up phase must reach the starts.
