@@ -314,6 +314,23 @@ def test_more_robots_than_the_robotarium_has_are_refused_at_the_team(write):
     assert "at most 20" in p.message
 
 
+def test_a_run_longer_than_the_robotarium_allows_is_refused(write):
+    """15 minutes: the scenario's step limit at its line, or the --steps given."""
+    text = SCENARIO.read_text().replace("../missions/", f"{ROOT}/missions/")
+    text = text.replace("[robotarium/assemblages]", f"[{ROOT}/scenarios/robotarium/assemblages]")
+    path = write("long.yaml", text.replace("steps: 3000", "steps: 30000"))
+    out = _cli("robotarium", "export", "--scenario", str(path), "-o", str(path.parent / "o"))
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    line = path.read_text().splitlines().index("steps: 30000") + 1
+    assert f"long.yaml:{line}:8: error: 30000 iterations of 0.033 s are 990 s" in out.stderr
+    assert "more than the 15 minutes" in out.stderr
+    out = _cli("robotarium", "export", "--scenario", str(SCENARIO), "-o", str(path.parent / "o"),
+               "--steps", "27300")  # fmt: skip
+    assert out.returncode == 2 and "--steps 27300: 27300 iterations" in out.stderr
+    assert not (path.parent / "o" / "main.py").exists()
+    assert "ITERATIONS = 27272" in render(load_scenario(SCENARIO), steps=27272)["main.py"]
+
+
 def test_shill_counts_of_the_variants():
     counts = {p.stem: load_scenario(p).spec.team["shill"].count for p in VARIANTS}
     assert counts == {"robotarium": 1, "no-shill": 0, "two-shills": 2}

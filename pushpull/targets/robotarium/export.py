@@ -18,7 +18,7 @@ import jinja2
 
 from pushpull.behaviors import Behavior
 from pushpull.cli.tracecompare import RUN_FILE, RUN_FORMAT
-from pushpull.errors import Problem, SpecError
+from pushpull.errors import Problem, SpecError, UsageError
 from pushpull.outputs.files import write_atomic
 from pushpull.parameters import is_declaration
 from pushpull.runtime.bundle import Module, Unbundlable, modules
@@ -46,6 +46,8 @@ PROVIDED = {"numpy", "scipy", "matplotlib", "cvxopt", "rps", "yaml", "networkx",
 #: The most robots an experiment may ask for (the Robotarium's Python guide; its simulator
 #: takes 50).
 MAX_ROBOTS = 20
+#: The longest an experiment may run on the Robotarium (s; its Python guide).
+MAX_SECONDS = 15 * 60
 #: The modules the script itself imports.
 ROOTS = [
     "pushpull.runtime.program",
@@ -197,6 +199,7 @@ def render(
     team = compile_team(scenario, registry)
     spec = scenario.spec
     seed = spec.seed if seed is None else seed
+    given_steps = steps
     steps = spec.steps if steps is None else steps
     n = team.world.n_agents
     if n > MAX_ROBOTS:
@@ -211,8 +214,17 @@ def render(
                 )
             ]
         )
-    poses = start_poses(scenario, team.world, seed)
     limits = Limits()
+    if steps * limits.time_step > MAX_SECONDS:
+        why = (
+            f"{steps} iterations of {limits.time_step:g} s are {steps * limits.time_step:.0f} s, "
+            f"more than the {MAX_SECONDS // 60} minutes the Robotarium gives an experiment "
+            f"(at most {int(MAX_SECONDS / limits.time_step)} iterations, less the start-up phase)"
+        )
+        if given_steps is not None:
+            raise UsageError(f"--steps {steps}: {why}")
+        raise SpecError([scenario.doc.problem(("steps",), why)])
+    poses = start_poses(scenario, team.world, seed)
     # The Robotarium runs rps 2.x, whose start-up phase must reach the starts.
     check_start(scenario, team.world, poses, limits, SAFETY_RADIUS, startup_spacing())
     carried = _carried(scenario, team)
