@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from pushpull.errors import PushpullError
 from pushpull.parameters import as_dict
 from pushpull.runtime.team import CompiledAssemblage, CompiledRole, CompiledTransition, Motion, Team
 from pushpull.triggers import Combined, InScope, StateTable, Trigger
@@ -26,7 +27,7 @@ FORMAT = 1
 TUPLE = "__tuple__"
 
 
-class NotPlainData(ValueError):
+class NotPlainData(PushpullError, ValueError):
     """A parameter's value that plain data cannot hold (an enum member, a set, an array...)."""
 
     def __init__(self, field: str, value: Any):
