@@ -7,6 +7,7 @@ rps and its dependencies, as the Robotarium's verifier would run the script.
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -134,7 +135,9 @@ def test_an_export_passes_unmodified(generation, tmp_path):
 
 def test_the_export_reproduces_the_target_exactly(tmp_path):
     """rps 2.1.0: the exported script and `mission run --target robotarium` run alike."""
-    env = clean_env(PYTHONPATH=str(rps_path(simulator_python("2.1.0"))))
+    rps = str(rps_path(simulator_python("2.1.0")))
+    env = clean_env(PYTHONPATH=rps)  # the script: its own modules and rps only
+    ours = clean_env(PYTHONPATH=os.pathsep.join([str(ROOT), rps]))  # pushpull of this checkout
     args = ["--seed", "5", "--steps", "400"]
     pushpull = [sys.executable, "-m", "pushpull"]
     export = subprocess.run(
@@ -150,7 +153,7 @@ def test_the_export_reproduces_the_target_exactly(tmp_path):
     target = subprocess.run(
         [*pushpull, "mission", "run", str(ROOT / "missions/mark.yaml"), "--scenario",
          str(SCENARIO), "--target", "robotarium", "--out", "sim", "--quiet", *args],
-        cwd=tmp_path, capture_output=True, text=True, env=env, timeout=600,
+        cwd=tmp_path, capture_output=True, text=True, env=ours, timeout=600,
     )  # fmt: skip
     assert target.returncode == 0, target.stderr
     assert "(+ " in target.stdout  # the start-up phase ran in the target too
@@ -171,7 +174,8 @@ def test_unreachable_starts_are_refused_before_the_run(tmp_path):
     data["assemblages"] = [str(ROOT / "scenarios" / a) for a in data["assemblages"]]
     data["team"]["shill"]["placement"]["at"] = [[-0.7, 0.3]]  # 0.3 m from the first mark
     (tmp_path / "close.yaml").write_text(yaml.safe_dump(data, sort_keys=False))
-    env = clean_env(PYTHONPATH=str(rps_path(simulator_python("2.1.0"))))
+    rps = str(rps_path(simulator_python("2.1.0")))
+    env = clean_env(PYTHONPATH=os.pathsep.join([str(ROOT), rps]))  # pushpull of this checkout
     out = subprocess.run(
         [sys.executable, "-m", "pushpull", "mission", "run", str(ROOT / "missions/mark.yaml"),
          "--scenario", str(tmp_path / "close.yaml"), "--target", "robotarium"],
