@@ -288,6 +288,49 @@ def test_starts_the_startup_phase_cannot_reach_are_refused_naming_the_robots(wri
     assert not (sc.file.parent / "o" / "main.py").exists()
 
 
+def test_more_robots_than_the_robotarium_has_are_refused_at_the_team(write):
+    """21 robots, whose starts the start-up phase could reach: the Robotarium runs 20."""
+    data = yaml.safe_load(SCENARIO.read_text())
+    for role in data["team"].values():
+        role["mission"] = str(ROOT / "scenarios" / role["mission"])
+    data["assemblages"] = [str(ROOT / "scenarios" / a) for a in data["assemblages"]]
+    xs = (-1.35, -0.9, -0.45, 0.0, 0.45, 0.9, 1.35)
+    lattice = [[x, y] for y in (-0.75, -0.25, 0.25, 0.75) for x in xs]
+    data["team"]["mark"].update(
+        count=19, placement={"at": lattice[:19]}, attributes={"threshold": 1}
+    )
+    data["team"]["shill"]["placement"] = {"at": [lattice[19]]}
+    data["team"]["pusher"]["placement"] = {"at": [lattice[20]]}
+    path = write("crowd.yaml", yaml.safe_dump(data, sort_keys=False))
+    sc = load_scenario(path)
+    world = compile_team(sc).world
+    check_start(sc, world, start_poses(sc, world, 1), Limits(), startup=drive.startup_spacing())
+    with pytest.raises(SpecError) as err:
+        render(sc)
+    (p,) = err.value.problems
+    team_line = path.read_text().splitlines().index("team:") + 1
+    assert (p.file, p.line) == (str(path), team_line)
+    assert "the team has 21 robots (19 mark, 1 shill, 1 pusher)" in p.message
+    assert "at most 20" in p.message
+
+
+def test_a_run_longer_than_the_robotarium_allows_is_refused(write):
+    """15 minutes: the scenario's step limit at its line, or the --steps given."""
+    text = SCENARIO.read_text().replace("../missions/", f"{ROOT}/missions/")
+    text = text.replace("[robotarium/assemblages]", f"[{ROOT}/scenarios/robotarium/assemblages]")
+    path = write("long.yaml", text.replace("steps: 3000", "steps: 30000"))
+    out = _cli("robotarium", "export", "--scenario", str(path), "-o", str(path.parent / "o"))
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    line = path.read_text().splitlines().index("steps: 30000") + 1
+    assert f"long.yaml:{line}:8: error: 30000 iterations of 0.033 s are 990 s" in out.stderr
+    assert "more than the 15 minutes" in out.stderr
+    out = _cli("robotarium", "export", "--scenario", str(SCENARIO), "-o", str(path.parent / "o"),
+               "--steps", "27300")  # fmt: skip
+    assert out.returncode == 2 and "--steps 27300: 27300 iterations" in out.stderr
+    assert not (path.parent / "o" / "main.py").exists()
+    assert "ITERATIONS = 27272" in render(load_scenario(SCENARIO), steps=27272)["main.py"]
+
+
 def test_shill_counts_of_the_variants():
     counts = {p.stem: load_scenario(p).spec.team["shill"].count for p in VARIANTS}
     assert counts == {"robotarium": 1, "no-shill": 0, "two-shills": 2}
@@ -347,6 +390,25 @@ def test_show_draws_and_moves_the_robots():
         len(moved) == 5
         and max(np.hypot(*(a - b)) for a, b in zip(first, moved, strict=True)) > 0.05
     )
+
+
+def test_show_draws_the_obstacles_the_robots_avoid():
+    """The testbed projects the figure onto its floor: a virtual obstacle shows there."""
+    import matplotlib
+    from matplotlib.patches import Circle
+
+    matplotlib.use("Agg")
+    scenario = load_scenario(ROOT / "scenarios/robotarium/gallery/stuck.yaml")
+    team, target = robotarium_target(scenario, show=True)
+    Runtime(team, target, 1, [0]).run(1)
+    r = target.robotarium
+    axes = getattr(r, "_axes_handle", None) or r.axes
+    drawn = [
+        (tuple(p.center), p.radius, p.get_fill()) for p in axes.patches if isinstance(p, Circle)
+    ]
+    assert ((0.1, 0.0), 0.3, True) in drawn  # the obstacle, filled
+    assert ((0.9, 0.0), 0.35, False) in drawn  # the goal, outlined
+    assert "obstacles=[" in render(scenario, steps=10)["main.py"]
 
 
 def test_exact_command_with_the_papers_mark_mission_runs():
@@ -683,3 +745,141 @@ def test_a_class_that_cannot_travel_is_refused_at_its_line(monkeypatch):
     problem = caught.value.problems[0]
     assert problem.line > 0 and "pydantic model" in problem.message
     assert problem.file.endswith(".yaml") and "assemblages" in problem.file
+
+
+# A plugin whose modules need, through a helper module of its own, a library the Robotarium
+# lacks (imported inside a function, so that the test can import the plugin here), and whose
+# parameters are a tuple and an enum member.
+_UNBUNDLED = {
+    "__init__.py": "",
+    "shaped.py": (
+        "import enum\n"
+        "from dataclasses import dataclass\n\n"
+        "import numpy as np\n\n"
+        "from pushpull.behaviors import Behavior\n"
+        "from pushpull.parameters import param\n\n\n"
+        "class Side(enum.Enum):\n"
+        '    LEFT = "left"\n\n\n'
+        "@dataclass(frozen=True, kw_only=True)\n"
+        "class LeanParams:\n"
+        '    toward: tuple[float, float] = param((1.0, 0.0), description="a direction")\n\n\n'
+        "@dataclass(frozen=True, kw_only=True)\n"
+        "class SidedParams:\n"
+        '    side: Side = param(Side.LEFT, description="a side")\n\n\n'
+        "class Lean(Behavior):\n"
+        '    name = "Lean"\n'
+        "    Params = LeanParams\n\n"
+        "    def __call__(self, p):\n"
+        "        out = np.zeros((p.pos.shape[0], self.n, 2))\n"
+        "        out[...] = self.params.toward\n"
+        "        return out\n\n\n"
+        "class Sided(Lean):\n"
+        '    name = "Sided"\n'
+        "    Params = SidedParams\n\n"
+        "    def __call__(self, p):\n"
+        "        return np.zeros((p.pos.shape[0], self.n, 2))\n"
+    ),
+    "helper.py": "def scale(v):\n    import not_on_the_robotarium  # noqa: F401\n\n    return v\n",
+    "behave.py": (
+        "from pushpull.behaviors import Repel\n"
+        "from unbundled import helper\n\n\n"
+        "class Nudge(Repel):\n"
+        '    name = "Nudge"\n\n'
+        "    def __call__(self, p):\n"
+        "        return helper.scale(super().__call__(p))\n"
+    ),
+    "settle.py": (
+        "from pushpull.triggers import AllInRegion\n"
+        "from unbundled import helper\n\n\n"
+        "class Settled(AllInRegion):\n"
+        '    name = "settled"\n\n'
+        "    def __call__(self, p):\n"
+        "        return helper.scale(super().__call__(p))\n"
+    ),
+}
+
+
+@pytest.fixture
+def unbundled(tmp_path, monkeypatch):
+    """A registry with the plugin's behaviours Nudge, Lean and Sided and its trigger settled."""
+    import importlib
+
+    from pushpull.spec.registry import Registry
+
+    for name, text in _UNBUNDLED.items():
+        (tmp_path / "plugin" / "unbundled").mkdir(parents=True, exist_ok=True)
+        (tmp_path / "plugin" / "unbundled" / name).write_text(text)
+    monkeypatch.syspath_prepend(str(tmp_path / "plugin"))
+    reg = Registry()
+    reg.load_entry_points()
+    reg.register("behavior", importlib.import_module("unbundled.behave").Nudge, "unbundled")
+    reg.register("trigger", importlib.import_module("unbundled.settle").Settled, "unbundled")
+    shaped = importlib.import_module("unbundled.shaped")
+    reg.register("behavior", shaped.Lean, "unbundled")
+    reg.register("behavior", shaped.Sided, "unbundled")
+    yield reg
+    for name in [m for m in sys.modules if m == "unbundled" or m.startswith("unbundled.")]:
+        del sys.modules[name]
+
+
+def _line_of(path: Path, text: str) -> tuple[int, int]:
+    for i, line in enumerate(path.read_text().splitlines(), 1):
+        if text in line:
+            return i, line.index(text) + 1
+    raise AssertionError(f"{text!r} not in {path}")
+
+
+def _with_term(write, registry, file: str, behavior: str, params: str = "{}"):
+    """The demonstration with `behavior` added to the scaled assemblage in `file`."""
+    for f in (ROOT / "scenarios/robotarium/assemblages").glob("*.yaml"):
+        write(f"asm/{f.name}", f.read_text())
+    text = (ROOT / "scenarios/robotarium/assemblages" / file).read_text()
+    term = f"  - behavior: {behavior}\n    gain: 0.1\n    params: {params}\n"
+    asm = write(f"asm/{file}", text.replace("  - behavior:", term + "  - behavior:", 1))
+    data = yaml.safe_load(SCENARIO.read_text())
+    for role in data["team"].values():
+        role["mission"] = str(ROOT / "scenarios" / role["mission"])
+    data["assemblages"] = [str(asm.parent)]
+    return (
+        load_scenario(write(f"{behavior}.yaml", yaml.safe_dump(data, sort_keys=False)), registry),
+        asm,
+        data,
+    )
+
+
+def test_an_import_the_robotarium_lacks_is_refused_where_its_class_is_used(write, unbundled):
+    """Behind a helper module of the plugin: located at the behaviour's line and at the stop
+    condition's trigger, naming the modules that lead to the import."""
+    sc, asm, data = _with_term(write, unbundled, "push_to_goal.yaml", "Nudge", "{sphere: 0.25}")
+    with pytest.raises(SpecError) as err:
+        render(sc, registry=unbundled)
+    (p,) = err.value.problems
+    assert (Path(p.file).name, p.line, p.col) == ("push_to_goal.yaml", *_line_of(asm, "Nudge"))
+    assert (
+        "'not_on_the_robotarium' (imported by unbundled.helper, which unbundled.behave imports)"
+        in p.message
+    )
+
+    data["assemblages"] = [str(ROOT / "scenarios/robotarium/assemblages")]
+    data["stop_when"] = {"settled": {"role": "mark", "region": "goal"}}
+    path = write("settled.yaml", yaml.safe_dump(data, sort_keys=False))
+    with pytest.raises(SpecError) as err:
+        render(load_scenario(path, unbundled), registry=unbundled)
+    (p,) = err.value.problems
+    assert (Path(p.file).name, p.line, p.col) == ("settled.yaml", *_line_of(path, "settled:"))
+    assert "which unbundled.settle imports" in p.message
+
+
+def test_parameters_travel_as_plain_data_or_are_refused_at_their_line(write, unbundled):
+    """A tuple comes back a tuple; an enum member, which plain data cannot hold, is refused."""
+    sc, asm, _ = _with_term(write, unbundled, "go_to_goal.yaml", "Lean")
+    ns = _load_script_text(render(sc, steps=20, registry=unbundled)["main.py"], write)
+    again = ns["load_program"](ns["PROGRAM"])
+    lean = [b for r in again.roles for a in r.assemblages for b in a.behaviors if b.name == "Lean"]
+    assert lean and all(b.params.toward == (1.0, 0.0) for b in lean)
+    sc, asm, _ = _with_term(write, unbundled, "go_to_goal.yaml", "Sided")
+    with pytest.raises(SpecError) as err:
+        render(sc, registry=unbundled)
+    (p,) = err.value.problems
+    assert (Path(p.file).name, p.line, p.col) == ("go_to_goal.yaml", *_line_of(asm, "Sided"))
+    assert "its parameter 'side' holds Side <Side.LEFT: 'left'>" in p.message

@@ -28,11 +28,15 @@ class Module:
 
 
 class Unbundlable(PushpullError):
-    """A module to carry imports something the target does not provide."""
+    """A module to carry imports something the target does not provide.
 
-    def __init__(self, module: str, imported: str):
+    `chain`: the modules through which a root came to need it, from that root to `module`.
+    """
+
+    def __init__(self, module: str, imported: str, chain: tuple[str, ...] = ()):
         self.module = module
         self.imported = imported
+        self.chain = chain or (module,)
         super().__init__(f"{module} imports {imported}")
 
 
@@ -43,15 +47,12 @@ def _imports(tree: ast.Module, name: str, package: bool) -> list[str]:
     found: list[str] = []
 
     def visit(node: ast.AST) -> None:
+        children: list[ast.AST] = list(ast.iter_child_nodes(node))
         if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
-            for child in node.orelse:
-                visit(child)
-            return
-        if isinstance(node, ast.Try) and node.handlers:  # an import allowed to fail
-            for child in [*node.handlers, *node.orelse, *node.finalbody]:
-                visit(child)
-            return
-        if isinstance(node, ast.Import):
+            children = list(node.orelse)
+        elif isinstance(node, ast.Try) and node.handlers:  # an import allowed to fail
+            children = [*node.handlers, *node.orelse, *node.finalbody]
+        elif isinstance(node, ast.Import):
             found.extend(a.name for a in node.names)
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
@@ -61,7 +62,7 @@ def _imports(tree: ast.Module, name: str, package: bool) -> list[str]:
                 base = f"{parent}.{base}" if base else parent
             found.append(base)
             found.extend(f"{base}.{a.name}" for a in node.names)  # submodules imported by name
-        for child in ast.iter_child_nodes(node):
+        for child in children:
             visit(child)
 
     visit(tree)
@@ -76,6 +77,20 @@ def modules(roots: list[str], ours: set[str], provided: set[str]) -> list[Module
     """
     out: dict[str, Module] = {}
     todo = list(roots)
+    first = set(roots)
+    via: dict[str, str] = {}  # a module -> the module that first led to it (not for roots)
+
+    def need(wanted: str, by: str) -> None:
+        if wanted not in first:
+            via.setdefault(wanted, by)
+        todo.append(wanted)
+
+    def chain(name: str) -> tuple[str, ...]:
+        found = [name]
+        while found[-1] in via and via[found[-1]] not in found:
+            found.append(via[found[-1]])
+        return tuple(reversed(found))
+
     while todo:
         name = todo.pop()
         if name in out or name.split(".")[0] not in ours:
@@ -90,11 +105,12 @@ def modules(roots: list[str], ours: set[str], provided: set[str]) -> list[Module
         source = Path(spec.origin).read_text(encoding="utf-8")
         out[name] = Module(name, package, source)
         parts = name.split(".")
-        todo.extend(".".join(parts[:k]) for k in range(1, len(parts)))
+        for k in range(1, len(parts)):
+            need(".".join(parts[:k]), name)
         for imported in _imports(ast.parse(source), name, package):
             top = imported.split(".")[0]
             if top in ours:
-                todo.append(imported)
+                need(imported, name)
             elif top and top not in sys.stdlib_module_names and top not in provided:
-                raise Unbundlable(name, imported)
+                raise Unbundlable(name, imported, chain(name))
     return sorted(out.values(), key=lambda m: (m.name.count("."), m.name))

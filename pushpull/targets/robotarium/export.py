@@ -10,19 +10,22 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import jinja2
 
+from pushpull.behaviors import Behavior
 from pushpull.cli.tracecompare import RUN_FILE, RUN_FORMAT
-from pushpull.errors import Problem, SpecError
+from pushpull.errors import Problem, SpecError, UsageError
 from pushpull.outputs.files import write_atomic
 from pushpull.parameters import is_declaration
-from pushpull.runtime.bundle import Unbundlable, modules
-from pushpull.runtime.program import program_data
+from pushpull.runtime.bundle import Module, Unbundlable, modules
+from pushpull.runtime.program import NotPlainData, params_data, program_data
 from pushpull.spec.compile import Team, compile_team
 from pushpull.spec.models import Mission, Scenario, TriggerNode
+from pushpull.spec.registry import Registry
 from pushpull.targets.robotarium.drive import Limits, startup_spacing
 from pushpull.targets.robotarium.target import (
     BARRIER_GAIN,
@@ -33,12 +36,18 @@ from pushpull.targets.robotarium.target import (
     startup_seed,
 )
 from pushpull.targets.simulate import world_info
+from pushpull.triggers import Trigger
 
 TEMPLATES = Path(__file__).resolve().parents[2] / "templates" / "robotarium"
 #: The files an export writes into its folder.
 EXPORT_FILES = ("main.py", "README.md")
 #: What the Robotarium's servers provide besides the standard library (its libraries.txt).
 PROVIDED = {"numpy", "scipy", "matplotlib", "cvxopt", "rps", "yaml", "networkx", "jinja2"}
+#: The most robots an experiment may ask for (the Robotarium's Python guide; its simulator
+#: takes 50).
+MAX_ROBOTS = 20
+#: The longest an experiment may run on the Robotarium (s; its Python guide).
+MAX_SECONDS = 15 * 60
 #: The modules the script itself imports.
 ROOTS = [
     "pushpull.runtime.program",
@@ -49,9 +58,13 @@ ROOTS = [
 ]
 
 
-def _classes(team: Team) -> list[type]:
+#: A behaviour's or a trigger's class.
+Bindable = type[Behavior[Any]] | type[Trigger[Any]]
+
+
+def _classes(team: Team) -> list[Bindable]:
     """Every behaviour and trigger class the team binds."""
-    found: dict[type, None] = {}
+    found: dict[Bindable, None] = {}
     for role in team.roles:
         for asm in role.assemblages:
             found.update((type(b), None) for b in asm.behaviors)
@@ -63,13 +76,20 @@ def _classes(team: Team) -> list[type]:
 
 
 def _where(scenario: Scenario, cls: type) -> Problem:
-    """The first place a file names `cls` (an assemblage's behaviour, a mission's trigger)."""
+    """The first place a file names `cls` (an assemblage's behaviour, a mission's or the
+    scenario's trigger)."""
     name = getattr(cls, "name", cls.__name__)
 
-    def nodes(node: TriggerNode):
+    def nodes(node: TriggerNode) -> Iterator[TriggerNode]:
         yield node
         for child in node.children:
             yield from nodes(child)
+
+    def in_trigger(top: TriggerNode | None) -> Problem | None:
+        for node in [] if top is None else nodes(top):
+            if node.name == name and node.params is not None:
+                return node.origin.problem("", (name,), key=True)
+        return None
 
     def search(mission: Mission) -> Problem | None:
         for asm in mission.assemblages.values():
@@ -77,9 +97,9 @@ def _where(scenario: Scenario, cls: type) -> Problem:
                 if term.use.behavior == name:
                     return term.origin.problem("", ("behavior",))
         for top in mission.triggers:
-            for node in nodes(top):
-                if node.name == name and node.params is not None:
-                    return node.origin.problem("", (name,), key=True)
+            found = in_trigger(top)
+            if found is not None:
+                return found
         for sub in mission.subs.values():
             found = search(sub)
             if found is not None:
@@ -90,6 +110,9 @@ def _where(scenario: Scenario, cls: type) -> Problem:
         found = search(mission)
         if found is not None:
             return found
+    found = in_trigger(scenario.stop_when)
+    if found is not None:
+        return found
     return Problem(str(scenario.file), 0, 0, "")
 
 
@@ -98,7 +121,7 @@ def _refuse(scenario: Scenario, cls: type, why: str) -> SpecError:
     return SpecError([Problem(at.file, at.line, at.col, why)])
 
 
-def _carried(scenario: Scenario, team: Team) -> list:
+def _carried(scenario: Scenario, team: Team) -> list[Module]:
     """The modules the script carries; a located error for a class that cannot travel."""
     classes = _classes(team)
     for cls in classes:
@@ -115,14 +138,46 @@ def _carried(scenario: Scenario, team: Team) -> list:
     try:
         return modules(roots, ours, PROVIDED)
     except Unbundlable as exc:
-        owner = next((c for c in classes if c.__module__ == exc.module), classes[0])
-        raise _refuse(
-            scenario,
-            owner,
-            f"the exported script would need {exc.imported!r} (imported by {exc.module}), "
-            "which the Robotarium does not provide (it has numpy, scipy, matplotlib, cvxopt, "
-            "PyYAML, networkx and Jinja2)",
-        ) from None
+        # The class whose module led to the import (through the helper modules it imports),
+        # to locate the error where a file names that class.
+        owner = next((c for m in exc.chain for c in classes if c.__module__ == m), None)
+        how = ", ".join(
+            [f"imported by {exc.chain[-1]}", *(f"which {m} imports" for m in exc.chain[-2::-1])]
+        )
+        why = (
+            f"the exported script would need {exc.imported!r} ({how}), which the Robotarium "
+            "does not provide (it has numpy, scipy, matplotlib, cvxopt, PyYAML, networkx and "
+            "Jinja2)"
+        )
+        if owner is None:  # pushpull's own run-time modules: nothing in the user's files
+            raise SpecError([Problem(str(scenario.file), 0, 0, why)]) from None
+        raise _refuse(scenario, owner, why) from None
+
+
+def _check_params(scenario: Scenario, team: Team) -> None:
+    """A located error for a parameter value the script's plain data cannot hold."""
+    bound: list[Behavior[Any] | Trigger[Any]] = []
+    for role in team.roles:
+        for asm in role.assemblages:
+            bound.extend(asm.behaviors)
+        for t in role.transitions:
+            bound.extend(t.trigger.leaves())
+    if team.stop_when is not None:
+        bound.extend(team.stop_when.leaves())
+    for obj in bound:
+        try:
+            params_data(obj.params)
+        except NotPlainData as exc:
+            shown = repr(exc.value)
+            shown = shown if len(shown) <= 60 else shown[:57] + "..."
+            raise _refuse(
+                scenario,
+                type(obj),
+                f"'{type(obj).name}' ({type(obj).__module__}): its parameter '{exc.field}' holds "
+                f"{type(exc.value).__name__} {shown}, which the exported script cannot carry: "
+                "it holds parameters as plain data (numbers, strings, None, lists, tuples, "
+                "mappings with string keys); declare the parameter as one of those",
+            ) from None
 
 
 def _literal(value: Any) -> str:
@@ -130,17 +185,50 @@ def _literal(value: Any) -> str:
     return repr(json.dumps(value, sort_keys=False))
 
 
-def render(scenario: Scenario, seed: int | None = None, steps: int | None = None) -> dict[str, str]:
-    """The files of a submission, by name: main.py and README.md."""
-    team = compile_team(scenario)
+def render(
+    scenario: Scenario,
+    seed: int | None = None,
+    steps: int | None = None,
+    registry: Registry | None = None,
+) -> dict[str, str]:
+    """The files of a submission, by name: main.py and README.md.
+
+    `registry`: where the behaviours and triggers are found (the installed ones by default),
+    as for `compile_team`.
+    """
+    team = compile_team(scenario, registry)
     spec = scenario.spec
     seed = spec.seed if seed is None else seed
+    given_steps = steps
     steps = spec.steps if steps is None else steps
-    poses = start_poses(scenario, team.world, seed)
+    n = team.world.n_agents
+    if n > MAX_ROBOTS:
+        counts = ", ".join(f"{r.agents.stop - r.agents.start} {r.name}" for r in team.roles)
+        raise SpecError(
+            [
+                scenario.doc.problem(
+                    ("team",),
+                    f"the team has {n} robots ({counts}); the Robotarium runs at most "
+                    f"{MAX_ROBOTS}: lower the roles' counts",
+                    key=True,
+                )
+            ]
+        )
     limits = Limits()
+    if steps * limits.time_step > MAX_SECONDS:
+        why = (
+            f"{steps} iterations of {limits.time_step:g} s are {steps * limits.time_step:.0f} s, "
+            f"more than the {MAX_SECONDS // 60} minutes the Robotarium gives an experiment "
+            f"(at most {int(MAX_SECONDS / limits.time_step)} iterations, less the start-up phase)"
+        )
+        if given_steps is not None:
+            raise UsageError(f"--steps {steps}: {why}")
+        raise SpecError([scenario.doc.problem(("steps",), why)])
+    poses = start_poses(scenario, team.world, seed)
     # The Robotarium runs rps 2.x, whose start-up phase must reach the starts.
     check_start(scenario, team.world, poses, limits, SAFETY_RADIUS, startup_spacing())
     carried = _carried(scenario, team)
+    _check_params(scenario, team)
     env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(TEMPLATES)),
         undefined=jinja2.StrictUndefined,
@@ -182,11 +270,15 @@ def render(scenario: Scenario, seed: int | None = None, steps: int | None = None
 
 
 def export(
-    scenario: Scenario, out: Path, seed: int | None = None, steps: int | None = None
+    scenario: Scenario,
+    out: Path,
+    seed: int | None = None,
+    steps: int | None = None,
+    registry: Registry | None = None,
 ) -> list[Path]:
     """Write main.py and README.md into `out`; return their paths."""
     written = []
-    for name, text in render(scenario, seed, steps).items():
+    for name, text in render(scenario, seed, steps, registry).items():
         path = Path(out) / name
         write_atomic(path, text.encode())
         written.append(path)
