@@ -19,15 +19,13 @@ from typing import TYPE_CHECKING, Any
 
 from pushpull.cli.args import add_force
 from pushpull.errors import Problem, SpecError
+from pushpull.targets.robotarium import RUN_FILE, RUN_FORMAT
 
 if TYPE_CHECKING:  # numpy and the trace reader load when a comparison runs, not with the CLI
     import numpy as np
 
     from pushpull.outputs.trace import Trace
 
-# An exported Robotarium script's data file and its "format" (the export reads both from here)
-RUN_FORMAT = "pushpull-robotarium-run"
-RUN_FILE = "pushpull_run.json"
 VERDICT_WORDS = ("No errors", "No hard errors", "Errors detected", "will NOT run")
 
 

@@ -14,7 +14,12 @@ when it is missing.
 
 from __future__ import annotations
 
-__all__ = ["RpsMissing", "find_rps"]
+__all__ = ["RUN_FILE", "RUN_FORMAT", "RpsMissing", "find_rps"]
+
+#: The record an exported script writes on the Robotarium, and its format (read back by
+#: `pushpull trace compare`).
+RUN_FILE = "pushpull_run.json"
+RUN_FORMAT = "pushpull-robotarium-run"
 
 
 def __getattr__(name: str):

@@ -17,7 +17,6 @@ from typing import Any
 import jinja2
 
 from pushpull.behaviors import Behavior
-from pushpull.cli.tracecompare import RUN_FILE, RUN_FORMAT
 from pushpull.errors import Problem, SpecError, UsageError
 from pushpull.outputs.files import write_atomic
 from pushpull.parameters import is_declaration
@@ -26,6 +25,7 @@ from pushpull.runtime.program import NotPlainData, params_data, program_data
 from pushpull.spec.compile import Team, compile_team
 from pushpull.spec.models import Mission, Scenario, TriggerNode
 from pushpull.spec.registry import Registry
+from pushpull.targets.robotarium import RUN_FILE, RUN_FORMAT
 from pushpull.targets.robotarium.drive import Limits, startup_spacing
 from pushpull.targets.robotarium.target import (
     BARRIER_GAIN,
