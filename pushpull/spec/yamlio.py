@@ -2,6 +2,11 @@
 
 Only the YAML 1.2 core schema is understood: `on`, `off`, `yes` and `no` stay strings, and any
 tag outside the core schema (for example `!!python/object`) is refused, never constructed.
+
+Every text of a document, keys included, is plain text: one holding what no file may hold
+(`pushpull.escaping.text_problem`: a control character such as a terminal's escape sequence,
+a lone surrogate, a bidirectional control), written raw or through a double-quoted escape
+(`"\\e"`, `"\\ud800"`), is refused with its line and column and what it holds.
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ from yaml.resolver import BaseResolver
 from yaml.scanner import Scanner
 
 from pushpull.errors import Problem, SpecError
+from pushpull.escaping import printable, text_problem
 from pushpull.spec.reading import DOCUMENT_LIMIT, article, display_path, read_text
 
 if TYPE_CHECKING:
@@ -182,6 +188,56 @@ def _scalar(node: ScalarNode) -> Any:
     raise AssertionError(node.tag)
 
 
+#: What the keys of these mappings name, for messages: a key under `states` is a state's name.
+_KEY_NAMES = {
+    "states": "state name",
+    "regions": "region name",
+    "team": "role name",
+    "missions": "role name",
+    "roles": "role name",
+    "assemblages": "assemblage name",
+    "behaviors": "behaviour label",
+    "params": "parameter name",
+    "attributes": "attribute name",
+    "colors": "role name",
+    "markers": "role name",
+}
+#: What the values of these fields name, for messages.
+_VALUE_NAMES = {
+    "initial": "state name",
+    "from": "state name",
+    "to": "state name",
+    "state": "state name",
+    "role": "role name",
+    "region": "region name",
+    "assemblage": "assemblage name",
+    "behavior": "behaviour name",
+    "label": "label",
+    "name": "name",
+}
+
+
+def _what(path: Path_, key: bool) -> str:
+    """How a message names the text at `path` (or the key ending it): 'state name', ..."""
+    names = [p for p in path if isinstance(p, str)]
+    if key:
+        parent = path[-2] if len(path) >= 2 else None
+        if isinstance(parent, str) and parent in _KEY_NAMES:
+            return _KEY_NAMES[parent]
+        return f"the key under '{printable(parent)}'" if isinstance(parent, str) else "a key"
+    if path and isinstance(path[-1], str):
+        return _VALUE_NAMES.get(path[-1], f"the value of '{printable(path[-1])}'")
+    return f"an item of '{printable(names[-1])}'" if names else "a value"
+
+
+def _plain_text(value: str, path: Path_, key: bool) -> str:
+    """Why `value` cannot be text of a file (a whole message), or ''."""
+    if value.isascii() and value.isprintable():  # the common case, quickly: nothing to refuse
+        return ""
+    why = text_problem(value)
+    return f"{_what(path, key)} {why}" if why else ""
+
+
 def _convert(node: Node, path: Path_, doc: Located, problems: list[Problem]) -> Any:
     if len(path) > MAX_DEPTH:
         # Only a recursive alias (`&a [*a]`) gets this deep: the composer bounds the rest.
@@ -198,10 +254,16 @@ def _convert(node: Node, path: Path_, doc: Located, problems: list[Problem]) -> 
         return None
     if isinstance(node, ScalarNode):
         try:
-            return _scalar(node)
+            value = _scalar(node)
         except _Unreadable as exc:
             problems.append(Problem(doc.file, *_pos(node), str(exc)))
             return None
+        if isinstance(value, str):
+            why = _plain_text(value, path, False)
+            if why:
+                problems.append(Problem(doc.file, *_pos(node), why))
+                return None
+        return value
     if isinstance(node, SequenceNode):
         return [_convert(item, (*path, i), doc, problems) for i, item in enumerate(node.value)]
     assert isinstance(node, MappingNode)
@@ -226,6 +288,10 @@ def _convert(node: Node, path: Path_, doc: Located, problems: list[Problem]) -> 
             key = key_node.value if key_node.tag == _STR else str(_scalar(key_node))
         except _Unreadable as exc:
             problems.append(Problem(doc.file, line, col, str(exc)))
+            continue
+        why = _plain_text(key, (*path, key), True)
+        if why:
+            problems.append(Problem(doc.file, line, col, why))
             continue
         if key == "<<":
             problems.append(Problem(doc.file, line, col, "merge keys ('<<') are not supported"))
@@ -278,14 +344,17 @@ def load_text(text: str, file: str) -> Located:
         # The reader's errors (control characters, bad encoding) carry a position of their own.
         pos = getattr(exc, "position", None)
         message = getattr(exc, "reason", None) or str(exc).splitlines()[0]
+        character = getattr(exc, "character", None)
+        if isinstance(character, int):  # a raw character the reader refuses: say which
+            why = text_problem(chr(character))
+            message = f"the file {why}" if why else f"the character U+{character:04X} is refused"
+        message = f"not a readable YAML text: {message}"
         line, col = 1, 1
         if isinstance(pos, int):
             before = text[:pos]
             line = before.count("\n") + 1
             col = pos - (before.rfind("\n") + 1) + 1
-        raise SpecError(
-            [Problem(file, line, col, f"not a readable YAML text: {message}")]
-        ) from None
+        raise SpecError([Problem(file, line, col, message)]) from None
     finally:
         if loader is not None:
             loader.dispose()
