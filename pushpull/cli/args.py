@@ -9,6 +9,7 @@ import argparse
 import sys
 
 from pushpull.errors import SpecError, clip
+from pushpull.escaping import printable
 
 #: The most problems printed for one error: past that, a count.
 MAX_PROBLEMS = 50
@@ -30,10 +31,11 @@ def print_problems(exc: SpecError, seen: set | None = None) -> None:
 
 
 class Parser(argparse.ArgumentParser):
-    """An argument parser whose error messages are bounded: a huge argument is not echoed."""
+    """An argument parser whose error messages are bounded and safe to print: a huge argument
+    is not echoed, and one holding control characters is shown escaped (`printable`)."""
 
     def error(self, message: str):
-        super().error(clip(message, 500))
+        super().error(printable(clip(message, 500)))
 
 
 def add_force(p: argparse.ArgumentParser, what: str) -> None:

@@ -1,4 +1,11 @@
-"""The `pushpull` command."""
+"""The `pushpull` command.
+
+What it prints for people is safe to print: every name and path from a user's files or
+arguments is shown through `pushpull.escaping.printable` (control characters, bidirectional
+controls and invisible characters escaped as `repr` would), and `--json` output is ASCII
+(`json.dumps` escapes every other character). An argument holding a NUL byte, which no file
+name can hold, is refused before any command runs.
+"""
 
 from __future__ import annotations
 
@@ -16,7 +23,8 @@ from pushpull.cli.args import (
     robot_list,
     whole_number,
 )
-from pushpull.errors import PushpullError, SpecError, UsageError
+from pushpull.errors import Problem, PushpullError, SpecError, UsageError
+from pushpull.escaping import printable
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -44,18 +52,20 @@ def cmd_validate(args: argparse.Namespace) -> int:
             bad += 1
         else:
             if not args.quiet:
-                print(f"{f}: ok")
+                print(f"{printable(f)}: ok")
     return 2 if bad else 0
 
 
 def _format_summary(s: dict) -> str:
+    """The summary for people; every name in it (from the user's files) shown `printable`."""
+    p = printable
     lines = [
-        f"scenario   {s['scenario']} ({s['scenario_file']})",
-        f"mission    {s['mission']} (role {s['role']})",
-        "team       " + ", ".join(f"{n} {r}" for r, n in s["team"].items()),
+        f"scenario   {p(s['scenario'])} ({p(s['scenario_file'])})",
+        f"mission    {p(s['mission'])} (role {p(s['role'])})",
+        "team       " + ", ".join(f"{n} {p(r)}" for r, n in s["team"].items()),
         f"seed       {s['seed']}",
         f"steps run  {s['steps']} of {s['step_limit']}",
-        f"{s['measure_role']}s in {s['measure_region']}: {s['marks_in_goal']} of {s['marks']}",
+        f"{p(s['measure_role'])}s in {p(s['measure_region'])}: {s['marks_in_goal']} of {s['marks']}",
         "all in     "
         + (f"at step {s['all_in_goal_step']}" if s["all_in_goal_step"] is not None else "never"),
         "time in each state (agent-steps, share of the role's time):",
@@ -63,7 +73,7 @@ def _format_summary(s: dict) -> str:
     for role, states in s["time_in_state"].items():
         total = sum(states.values()) or 1
         for state, v in states.items():
-            lines.append(f"  {role:<8} {state:<16} {v:>7}  {100 * v / total:5.1f}%")
+            lines.append(f"  {p(role):<8} {p(state):<16} {v:>7}  {100 * v / total:5.1f}%")
     return "\n".join(lines)
 
 
@@ -160,12 +170,15 @@ def cmd_run(args: argparse.Namespace) -> int:
             print(format_report(summary["robotarium"]))
         if args.out is not None:
             extra = ", vectors.npz" if vectors else ""
-            print(f"wrote      {args.out}/summary.json, trace.csv, trajectories.png{extra}")
+            print(
+                f"wrote      {printable(args.out)}/summary.json, trace.csv, trajectories.png{extra}"
+            )
         if frames is not None:
-            print(f"wrote      {args.animate} ({frames} frames)")
+            print(f"wrote      {printable(args.animate)} ({frames} frames)")
         if args.record is not None:
             assert result.trace_pos is not None  # the run was recorded (`record`)
-            print(f"wrote      {args.record} ({result.trace_pos.shape[0]} steps, for Foxglove)")
+            steps = result.trace_pos.shape[0]
+            print(f"wrote      {printable(args.record)} ({steps} steps, for Foxglove)")
     return 0
 
 
@@ -218,7 +231,7 @@ def cmd_trace_plot(args: argparse.Namespace) -> int:
         write_vector_plot(trace, args.vectors, args.output, args.steps, style, where=args.trace)
     else:
         write_plot(trace, args.output, style)
-    print(f"wrote {args.output}")
+    print(f"wrote {printable(args.output)}")
     return 0
 
 
@@ -230,7 +243,7 @@ def cmd_trace_animate(args: argparse.Namespace) -> int:
     style = check_options(args.output, args.style, args.fps)
     check_new_files([args.output], args.force, "--output")
     frames = _animate(Trace.load(args.trace), args.output, args, style)
-    print(f"wrote {args.output} ({frames} frames)")
+    print(f"wrote {printable(args.output)} ({frames} frames)")
     return 0
 
 
@@ -466,16 +479,33 @@ def print_error(exc: PushpullError) -> int:
     error one `pushpull: error: MESSAGE`.
     """
     if isinstance(exc, SpecError):
-        print_problems(exc)
+        print_problems(exc)  # each problem shown printable (`Problem.__str__`)
     else:
         # A KeyError's str() is the repr of its message: print the message itself.
         message = exc.args[0] if isinstance(exc, KeyError) and len(exc.args) == 1 else exc
-        print(f"pushpull: error: {message}", file=sys.stderr)
+        # Line by line: a message of several lines keeps them; what is in a line is escaped.
+        shown = "\n".join(printable(line) for line in str(message).split("\n"))
+        print(f"pushpull: error: {shown}", file=sys.stderr)
     return exc.exit_code
+
+
+def _nul_argument(argv: list[str]) -> SpecError | None:
+    """An argument holding a NUL byte, refused: no file name (nor any other argument) can
+    hold one, and the operating system would refuse it with a ValueError deep in a command.
+    (No shell can pass one; a caller of `main` from Python can.)"""
+    for arg in argv:
+        if "\x00" in arg:
+            return SpecError(
+                [Problem(arg, 0, 0, "the argument holds a NUL byte; no file name can hold one")]
+            )
+    return None
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
+    nul = _nul_argument(argv)
+    if nul is not None:
+        return print_error(nul)
     command = next((a for a in argv if not a.startswith("-")), "")
     args = build_parser(only=command).parse_args(argv)
     try:
@@ -499,8 +529,9 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:
         return 1
     except OSError as exc:
-        where = f" {exc.filename}" if exc.filename else ""
-        print(f"pushpull: error: cannot access{where}: {exc.strerror or exc}", file=sys.stderr)
+        where = f" {printable(exc.filename)}" if exc.filename else ""
+        what = printable(exc.strerror or str(exc))
+        print(f"pushpull: error: cannot access{where}: {what}", file=sys.stderr)
         return 1
 
 

@@ -98,6 +98,8 @@ def check_regular(path: str | Path, what: str = "file") -> os.stat_result:
     try:
         st = os.stat(path)
     except (OSError, ValueError) as exc:
+        if isinstance(exc, UnicodeEncodeError):  # a lone surrogate, not from the file system
+            raise _refuse(name, "the file name is not text the system can hold") from None
         if isinstance(exc, ValueError):  # an embedded NUL in the name
             raise _refuse(name, "the file name holds a NUL byte") from None
         raise _open_error(name, exc) from None
