@@ -73,7 +73,11 @@ def _int(text: str) -> int | None:
 
 
 def read_run(folder: Path) -> Run:
-    """Read a results folder written by `pushpull experiment run`."""
+    """Read a results folder written by `pushpull experiment run`.
+
+    Each trial's labels are its condition's labels in run.json, exactly as the experiment file
+    gives them (`store.read_rows`: trials.csv's cells are written for spreadsheets, with a
+    leading `'` before a formula's first character, and are checked against them, not read)."""
     manifest = read_manifest(folder)
     factors = list(manifest.get("factors", {}))
     trials = []
@@ -271,7 +275,9 @@ def marks_comparisons(cells: dict[Key, list[Trial]]) -> list[MarksComparison]:
 class Check:
     """A finding or numeric target: what the paper says, what this run gives, met or not.
 
-    `met` is None when this run lacks the conditions needed to check it.
+    `met` is None when this run lacks the conditions needed to check it. `key`, `what` and
+    `paper` are pushpull's own words and numbers, which report.md writes as Markdown; `here`
+    and `gap` may quote the run's labels (text from the experiment file), which it escapes.
     """
 
     key: str

@@ -11,6 +11,15 @@ checked against run.json whenever the folder is opened: its fields, a condition 
 the plan, the condition's seed and labels, numbers that can be outcomes, and no second row
 for a trial. A run sets bad rows aside in trials.rejected.csv (with the reason) and runs
 their trials again, saying so; a report refuses a folder with bad rows, naming their lines.
+
+Text cells are safe to open in a spreadsheet: every value is written through
+`pushpull.escaping.csv_cell`, so a label beginning with `=`, `+`, `-` or `@` (a formula to a
+spreadsheet) is written with a leading `'`. Numbers are written as they are, and the header's
+column names go through the same rule. Reading back gives the original values exactly: the only
+columns holding text from a user's file are the factors', and a factor's cell is checked
+against `csv_cell` of its condition's label in run.json and read as that label (whatever it
+begins with, `'` included), never by stripping. Every other column holds numbers, or (the
+obstacle, when no factor sets it) text pushpull makes, which never begins so.
 """
 
 from __future__ import annotations
@@ -20,6 +29,7 @@ import io
 import json
 import math
 import os
+import re
 import socket
 import time
 from dataclasses import dataclass
@@ -27,6 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from pushpull.errors import PushpullError, SpecError, clip
+from pushpull.escaping import csv_cell, text_problem
 from pushpull.outputs.files import write_atomic
 from pushpull.spec.reading import DATA_LIMIT, DOCUMENT_LIMIT, load_json, read_bytes
 
@@ -126,8 +137,11 @@ def _check_row(line, columns, conditions, trials, factors) -> tuple[str, dict[st
         return f"seed {clip(row['seed'], 30)} is not condition {c}'s seed {cond.get('seed')}", None
     labels = cond.get("labels", {})
     for f in factors:
-        if f in labels and row.get(f) != str(labels[f]):
-            return f"{f} is not condition {c}'s level {labels[f]}", None
+        if f in labels:
+            # Written through csv_cell: compared as written, read as the label itself.
+            if row.get(f) != csv_cell(str(labels[f])):
+                return f"{f} is not condition {c}'s level {clip(labels[f], 40)}", None
+            row[f] = str(labels[f])
     for name in ("steps_run", "in_goal", "measured"):
         v = _parse_int(row[name])
         if v is None or v < 0:
@@ -326,8 +340,11 @@ class TrialStore:
 
 
 def _line(values: list[Any]) -> bytes:
+    """One CSV line of `values`, each through `csv_cell` (no text cell a formula), None empty."""
     buf = io.StringIO()
-    csv.writer(buf, lineterminator="\n").writerow(["" if v is None else v for v in values])
+    csv.writer(buf, lineterminator="\n").writerow(
+        ["" if v is None else csv_cell(v) for v in values]
+    )
     return buf.getvalue().encode("utf-8")
 
 
@@ -370,7 +387,42 @@ def read_manifest(folder: Path) -> dict[str, Any]:
             f"{path} is not the description of an experiment run of this version (format "
             f"{FORMAT}); delete {folder} to start over"
         )
+    why = _manifest_text(data)
+    if why:
+        raise StoreError(f"{path}: {why}; it was not written by 'pushpull experiment run'")
     return data
+
+
+#: A factor's name, as an experiment file may give it (pushpull.experiment.spec.FactorSpec).
+_FACTOR_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+def _manifest_text(data: dict[str, Any]) -> str:
+    """Why the names of a run.json cannot be a run's (its factors', their labels, the
+    experiment's name), or ''. An experiment file's names pass the same checks when it is
+    read, so this refuses only a run.json written by hand: factor names become file names
+    (sweep_FACTOR.png) and every name is written into the report."""
+    factors = data.get("factors", {})
+    if not isinstance(factors, dict) or not all(
+        isinstance(labels, list) and all(isinstance(lb, str) for lb in labels)
+        for labels in factors.values()
+    ):
+        return "'factors' is not a mapping of factor names to lists of labels"
+    for name in factors:
+        if not _FACTOR_NAME.fullmatch(name):
+            return f"the factor name '{clip(name, 40)}' is not a name (letters, digits, _)"
+    texts = [lb for labels in factors.values() for lb in labels]
+    for c in data["conditions"]:
+        texts += [str(k) for k in c.get("labels", {})]
+        texts += [v for v in c.get("labels", {}).values() if isinstance(v, str)]
+    texts += [*data["columns"], data.get("name", "")]
+    if not isinstance(texts[-1], str):
+        return "'name' is not a text"
+    for text in texts:
+        why = text_problem(text)
+        if why:
+            return f"a name {why}"
+    return ""
 
 
 def read_rows(folder: Path) -> list[dict[str, str]]:

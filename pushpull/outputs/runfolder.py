@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from pushpull.errors import Problem, SpecError
+from pushpull.escaping import csv_cell
 from pushpull.outputs.files import write_atomic
 
 if TYPE_CHECKING:
@@ -17,25 +18,39 @@ if TYPE_CHECKING:
 
 
 def trace_csv(team: Team, result: RunResult, trial: int = 0) -> bytes:
-    """One row per agent per step: step, agent, role, x, y, state."""
+    """One row per agent per step: step, agent, role, x, y, state.
+
+    The role and state names (text from the mission and scenario files) are written through
+    `pushpull.escaping.csv_cell`, so that a spreadsheet shows a name beginning with `=`, `+`,
+    `-` or `@` as text, with a leading `'`; the numbers are written as they are. A reader
+    compares a name's cell with `csv_cell` of the name summary.json gives, never strips it.
+    """
     assert result.trace_pos is not None and result.trace_state is not None
-    roles = [r for r in team.roles for _ in range(r.agents.stop - r.agents.start)]
-    names = [n.split(".", 1)[1] for n in team.state_names]
+    roles = [csv_cell(r.name) for r in team.roles for _ in range(r.agents.stop - r.agents.start)]
+    names = [csv_cell(n.split(".", 1)[1]) for n in team.state_names]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(["step", "agent", "role", "x", "y", "state"])
     pos, st = result.trace_pos[:, trial], result.trace_state[:, trial]
     for t in range(pos.shape[0]):
         for i, role in enumerate(roles):
-            w.writerow(
-                [t, i, role.name, f"{pos[t, i, 0]:.4f}", f"{pos[t, i, 1]:.4f}", names[st[t, i]]]
-            )
+            w.writerow([t, i, role, f"{pos[t, i, 0]:.4f}", f"{pos[t, i, 1]:.4f}", names[st[t, i]]])
     return buf.getvalue().encode()
 
 
 def trajectories_png(team: Team, result: RunResult, trial: int = 0) -> bytes:
     """A plot of every agent's path over the arena, with regions and obstacles, in the colours
-    of every other view (pushpull.views.style)."""
+    of every other view (pushpull.views.style).
+
+    Names (the title's scenario, the legend's roles and states) are drawn as text: matplotlib's
+    mathtext is off, so a name between two `$` is neither parsed nor typeset."""
+    import matplotlib as mpl
+
+    with mpl.rc_context({"text.parse_math": False}):
+        return _trajectories_png(team, result, trial)
+
+
+def _trajectories_png(team: Team, result: RunResult, trial: int) -> bytes:
     from matplotlib.figure import Figure
 
     from pushpull.outputs.trace import Trace
