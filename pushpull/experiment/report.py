@@ -3,14 +3,22 @@
 The report opens with the verdict over every folder given (pooled; see verdict.py) in plain
 words, then its evidence: each cell's z test and the findings at each seed. The paper's tables
 that follow describe the first folder's run.
+
+Every name in it (the experiment's, its factors' and their labels, the folders', the obstacles'
+and every text of the checks that quotes them) comes from files a user may have been sent, and
+is written through `pushpull.escaping.markdown_text`: no raw HTML, no `|` that adds a cell, no
+emphasis, link or heading of its own. Table cells are escaped unless they are `Md`, the
+Markdown the report writes itself (its numbers, keys and **emphasis**).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from pushpull.escaping import markdown_text
 from pushpull.experiment import stats
 from pushpull.experiment.analysis import (
     Analysis,
@@ -32,6 +40,16 @@ from pushpull.experiment.verdict import CELLS, FINDINGS, MIN_TRIALS, Verdict, ve
 from pushpull.outputs.files import write_atomic
 
 
+class Md(str):
+    """Markdown the report makes itself (numbers, its own keys, emphasis), written as it is.
+    Any other text placed in a table goes through `markdown_text`."""
+
+
+def _md(text: str) -> str:
+    """`text` for report.md: as it is if it is `Md`, else escaped (`markdown_text`)."""
+    return text if isinstance(text, Md) else markdown_text(text)
+
+
 @dataclass
 class ReportOutcome:
     """What was written, and how the main run fared."""
@@ -42,47 +60,55 @@ class ReportOutcome:
     verdict: Verdict | None = None
 
 
-def _f(x: float, digits: int = 3) -> str:
+def _f(x: float, digits: int = 3) -> Md:
     if x is None or (isinstance(x, float) and math.isnan(x)):
-        return "–"
-    return f"{x:.{digits}f}"
+        return Md("–")
+    return Md(f"{x:.{digits}f}")
 
 
-def _summary(s: stats.Summary | None) -> str:
+def _p(p: float) -> Md:
+    return Md(fmt_p(p))
+
+
+def _summary(s: stats.Summary | None) -> Md:
     if s is None or s.n == 0:
-        return "–"
-    return f"{_f(s.mean)}/{_f(s.median)} ({_f(s.sd)})"
+        return Md("–")
+    return Md(f"{_f(s.mean)}/{_f(s.median)} ({_f(s.sd)})")
 
 
-def _paper(cell: list[float | None] | None) -> str:
+def _paper(cell: list[float | None] | None) -> Md:
     if cell is None:
-        return "–"
+        return Md("–")
     mean, median, sd = cell
-    return f"{mean:g}/{median:g}" + (f" ({sd:g})" if sd is not None else " (sd not given)")
+    return Md(f"{mean:g}/{median:g}" + (f" ({sd:g})" if sd is not None else " (sd not given)"))
 
 
-def _status(c: Check) -> str:
+def _status(c: Check) -> Md:
     if c.met is None:
-        return "not checked"
-    return "met" if c.met else "**missed**"
+        return Md("not checked")
+    return Md("met" if c.met else "**missed**")
 
 
-def _table(header: list[str], rows: list[list[str]]) -> list[str]:
-    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    out += ["| " + " | ".join(r) + " |" for r in rows]
+def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+    """A Markdown table; every cell that is not `Md` escaped (`markdown_text`)."""
+    out = ["| " + " | ".join(map(_md, header)) + " |", "|" + "---|" * len(header)]
+    out += ["| " + " | ".join(map(_md, r)) + " |" for r in rows]
     return [*out, ""]
 
 
 def _env(pub: Published, obstacle: str) -> str:
+    """The paper's name of an obstacle label (plain text: escaped where it is written)."""
     return pub.obstacles.get(obstacle, obstacle)
 
 
 def _checks_section(a: Analysis) -> list[str]:
     rows = [
-        [str(i), c.kind, c.what, c.paper, c.here, _status(c), c.gap or ""]
+        # What is checked and what the paper says are pushpull's words (see analysis.Check);
+        # what this run gives, and the gap, quote the run's labels: escaped.
+        [str(i), c.kind, Md(c.what), Md(c.paper), c.here, _status(c), c.gap or ""]
         for i, c in enumerate(a.checks, 1)
     ]
-    return _table(["#", "kind", "check", "paper", "this run", "status", "gap"], rows)
+    return _table([Md("#"), "kind", "check", "paper", "this run", "status", "gap"], rows)
 
 
 def _seeds_section(main: Analysis, others: list[Analysis]) -> list[str]:
@@ -90,10 +116,10 @@ def _seeds_section(main: Analysis, others: list[Analysis]) -> list[str]:
     header = ["check", *(f"seed {r.run.manifest['seed']}" for r in runs)]
     rows = []
     for i, c in enumerate(main.checks):
-        row = [c.key]
+        row = [Md(c.key)]  # the report's own keys
         for r in runs:
             other = r.checks[i] if i < len(r.checks) else None
-            row.append(_status(other) if other else "–")
+            row.append(_status(other) if other else Md("–"))
         rows.append(row)
     return _table(header, rows)
 
@@ -110,7 +136,7 @@ def _proportion_section(a: Analysis, pub: Published, marks: int) -> list[str]:
                 str(cell.here.n) if cell.here else "0",
                 _summary(cell.here),
                 _paper(cell.paper),
-                f"{d:+.3f}" if d is not None else "–",
+                Md(f"{d:+.3f}") if d is not None else Md("–"),
             ]
         )
     return _table(
@@ -133,22 +159,25 @@ def _steps_section(a: Analysis, pub: Published) -> list[str]:
         note = (
             "" if s.paper else " (not among the paper's tables; it found no significant difference)"
         )
-        out += [f"**{title}**{note}", ""]
+        out += [f"**{markdown_text(title)}**{note}", ""]
         rows = []
         for team, here, paper in (
             ("1P1S", s.one, s.paper.one if s.paper else None),
             ("1P2S", s.two, s.paper.two if s.paper else None),
         ):
-            diff = "–"
+            diff = Md("–")
             if paper is not None and here.n:
-                diff = f"{here.median - paper.median:+.1f} ({100 * (here.median / paper.median - 1):+.1f}%)"
+                diff = Md(
+                    f"{here.median - paper.median:+.1f} "
+                    f"({100 * (here.median / paper.median - 1):+.1f}%)"
+                )
             rows.append(
                 [
                     team,
                     str(here.n),
                     _f(here.median, 1),
                     _f(here.sd, 1),
-                    f"{paper.median:g} ({paper.sd:g}, n = {paper.n})" if paper else "–",
+                    Md(f"{paper.median:g} ({paper.sd:g}, n = {paper.n})") if paper else Md("–"),
                     diff,
                 ]
             )
@@ -157,10 +186,10 @@ def _steps_section(a: Analysis, pub: Published) -> list[str]:
             rows,
         )
         paper_test = f"U = {s.paper.U:g}, p = {fmt_p(s.paper.p)}" if s.paper else "–"
+        note = f" ({markdown_text(s.test.note)})" if s.test.note else ""
         out += [
             f"Mann-Whitney U (two-sided): this run U = {_f(s.test.statistic, 1)}, "
-            f"p = {fmt_p(s.test.p)}{' (' + s.test.note + ')' if s.test.note else ''}; "
-            f"paper {paper_test}.",
+            f"p = {fmt_p(s.test.p)}{note}; paper {paper_test}.",
             "",
         ]
     return out
@@ -175,7 +204,7 @@ def _kruskal_section(a: Analysis, pub: Published) -> list[str]:
                 _env(pub, s.obstacle),
                 ", ".join(s.groups),
                 _f(s.test.statistic, 2),
-                fmt_p(s.test.p) + (f" ({s.test.note})" if s.test.note else ""),
+                Md(fmt_p(s.test.p) + (f" ({markdown_text(s.test.note)})" if s.test.note else "")),
                 "yes" if s.push_pull_better() else "no",
             ]
         )
@@ -197,10 +226,10 @@ def _kruskal_section(a: Analysis, pub: Published) -> list[str]:
                     str(s.marks),
                     _env(pub, s.obstacle),
                     f"{p.a} vs {p.b}",
-                    f"{_f(mean[p.a])} vs {_f(mean[p.b])}",
+                    Md(f"{_f(mean[p.a])} vs {_f(mean[p.b])}"),
                     _f(p.test.statistic, 1),
-                    fmt_p(p.test.p),
-                    fmt_p(p.p_adjusted),
+                    _p(p.test.p),
+                    _p(p.p_adjusted),
                 ]
             )
     out += _table(["marks", "environment", "pair", "means", "U", "p", "Holm p"], pairs)
@@ -215,7 +244,7 @@ def _marks_section(a: Analysis, pub: Published) -> list[str]:
             _summary(m.four),
             _summary(m.twelve),
             _f(m.test.statistic, 1),
-            fmt_p(m.test.p),
+            _p(m.test.p),
         ]
         for m in a.marks
     ]
@@ -261,8 +290,9 @@ def _conditions_section(a: Analysis) -> list[str]:
 
 
 def _cell_name(pub: Published, key) -> str:
+    """A cell in words, for report.md (escaped)."""
     marks, obstacle, team = key
-    return f"{marks} marks, {_env(pub, obstacle).lower()}, {team}"
+    return markdown_text(f"{marks} marks, {_env(pub, obstacle).lower()}, {team}")
 
 
 def summary(v: Verdict, pub: Published) -> list[str]:
@@ -326,14 +356,16 @@ def summary(v: Verdict, pub: Published) -> list[str]:
             f"A cell has {v.min_trials} trials; the verdict needs {MIN_TRIALS}: give the report a "
             "run of the experiment at another seed as well (`experiment run ... --seed N`)."
         )
-    if v.left_out:
-        out.append("Not pooled: " + "; ".join(v.left_out) + ".")
+    if v.left_out:  # each names a folder and why: escaped, its `code` marks shown as they are
+        out.append("Not pooled: " + "; ".join(markdown_text(x) for x in v.left_out) + ".")
     return [" ".join(out), ""]
 
 
 def _verdict_section(v: Verdict, pub: Published) -> list[str]:
-    yes = {True: "met", False: "**missed**", None: "not judged"}
-    out = _table(["criterion", "status", "these runs"], [[c, yes[m], h] for c, m, h in v.criteria])
+    yes = {True: Md("met"), False: Md("**missed**"), None: Md("not judged")}
+    # A criterion is pushpull's words and numbers (verdict.Verdict.criteria): written as it is.
+    rows = [[Md(c), yes[m], h] for c, m, h in v.criteria]
+    out = _table(["criterion", "status", "these runs"], rows)
     out += [
         "Per cell, z = (mean here - paper's mean) / sqrt(sd_here^2 / n_here + sd_paper^2 / "
         f"{pub.trials}), with the standard error floored at one mark in one trial, "
@@ -350,12 +382,12 @@ def _verdict_section(v: Verdict, pub: Published) -> list[str]:
                 _env(pub, c.key[1]),
                 c.key[2],
                 str(t.n_run),
-                f"{t.mean_run:.3f} ({t.sd_run:.3f})",
-                f"{t.mean_paper:.3f} ({t.sd_paper:.3f}{'' if c.paper_sd_printed else '*'})",
-                f"{t.se:.4f}",
-                f"{t.z:+.2f}",
-                fmt_p(t.p),
-                fmt_p(t.p_holm) + (" ✗" if c.significant else ""),
+                Md(f"{t.mean_run:.3f} ({t.sd_run:.3f})"),
+                Md(f"{t.mean_paper:.3f} ({t.sd_paper:.3f}{'' if c.paper_sd_printed else '*'})"),
+                Md(f"{t.se:.4f}"),
+                Md(f"{t.z:+.2f}"),
+                _p(t.p),
+                Md(fmt_p(t.p_holm) + (" ✗" if c.significant else "")),
             ]
         )
     out += _table(
@@ -405,15 +437,16 @@ def render(
     """The text of report.md."""
     m = a.run.manifest
     done = len(a.run.trials)
-    lines = [f"# Replication report: {m.get('name', 'experiment')}", ""]
+    lines = [f"# Replication report: {markdown_text(m.get('name', 'experiment'))}", ""]
     if v is not None and not a.unmatched:
         lines += summary(v, pub)
     lines += [
-        f"Results in `{a.run.folder}`: {done} of {a.run.expected} trials"
+        f"Results in {markdown_text(str(a.run.folder))}: {done} of {a.run.expected} trials"
         + ("" if a.run.complete else " (**incomplete**: finish the run first)")
         + f"; {len(m['conditions'])} conditions, {m['trials']} trials each, seed {m['seed']}, "
         f"step limit {m['steps'] if m['steps'] is not None else 'from the scenario'}; "
-        f"pushpull {m.get('pushpull', '?')}. Experiment file `{m['experiment']}`.",
+        f"pushpull {markdown_text(m.get('pushpull', '?'))}. "
+        f"Experiment file {markdown_text(m['experiment'])}.",
         "",
         f"Published values: {pub.source}",
         "",
@@ -424,9 +457,12 @@ def render(
     ]
     for o in others:
         if not o.run.complete:
-            lines += [f"Note: `{o.run.folder}` is incomplete.", ""]
+            lines += [f"Note: {markdown_text(str(o.run.folder))} is incomplete.", ""]
     if a.unmatched:
-        lines += ["The paper's tables and checks are left out: " + a.unmatched + ".", ""]
+        lines += [
+            "The paper's tables and checks are left out: " + markdown_text(a.unmatched) + ".",
+            "",
+        ]
     else:
         if v is not None:
             lines += ["## Verdict", "", *_verdict_section(v, pub)]
@@ -466,7 +502,7 @@ def render(
     )
     for f in figures:
         if f.suffix == ".png" and f.stem.startswith("sweep_"):
-            factor = f.stem.removeprefix("sweep_")
+            factor = markdown_text(f.stem.removeprefix("sweep_"))
             lines += _figure(
                 figures,
                 f.stem,
@@ -489,6 +525,13 @@ def sweep_figures(run: Run, folder: Path) -> list[Path]:
     Left, the mean proportion in the goal (± sd); right, the mean steps to all in the goal over
     the trials where all arrived (± sd). One line per combination of the other factors' levels.
     """
+    import matplotlib as mpl
+
+    with mpl.rc_context({"text.parse_math": False}):  # labels are text, never mathtext
+        return _sweep_figures(run, folder)
+
+
+def _sweep_figures(run: Run, folder: Path) -> list[Path]:
     from matplotlib.figure import Figure
 
     out: list[Path] = []
@@ -541,5 +584,6 @@ def write_report(folders: list[Path], out: Path) -> ReportOutcome:
         figures += sweep_figures(main.run, out)
     figures += conditions_figure(main.run, out)
     path = out / "report.md"
-    write_atomic(path, render(main, pub, others, figures, v).encode("utf-8"))
+    # A folder's name may hold bytes that are not UTF-8 (read as lone surrogates): shown escaped.
+    write_atomic(path, render(main, pub, others, figures, v).encode("utf-8", "backslashreplace"))
     return ReportOutcome(path, figures, main.checks, v)
