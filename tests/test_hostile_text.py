@@ -431,7 +431,7 @@ def _read_cell(cell: str) -> str:
     return html.unescape(re.sub(r"\\(.)", r"\1", cell))
 
 
-@pytest.mark.parametrize(("index", "label"), enumerate(LABELS), ids=ascii)
+@pytest.mark.parametrize(("index", "label"), list(enumerate(LABELS)), ids=ascii)
 def test_every_label_is_one_cell_of_plain_text(hostile_report, index, label):
     text = (hostile_report[1] / "report.md").read_text()
     table = text[text.index("## Every condition") :]
