@@ -488,10 +488,16 @@ class NearObstacle(Trigger[NearObstacleParams]):
         return f"obstacle{_within(self.params.range)}"
 
 
+#: The longest window of steps a trigger keeps a history over (`moved_less`).
+MAX_WINDOW = 1_000_000
+
+
 @dataclass(frozen=True, kw_only=True)
 class MovedLessParams:
     distance: float = param(gt=0, allow_inf_nan=False, description="the least displacement (m)")
-    steps: int = param(ge=1, description="over this many steps")
+    # The trigger keeps its robots' positions over the window: bounded so that a file cannot
+    # make it allocate without end (the run's admission counts what it keeps).
+    steps: int = param(ge=1, le=MAX_WINDOW, description="over this many steps (at most 10^6)")
 
 
 class MovedLess(Trigger[MovedLessParams]):
