@@ -19,14 +19,26 @@ from __future__ import annotations
 
 import io
 import json
+import struct
 import zipfile
+import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Annotated
 
 import numpy as np
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    StrictFloat,
+    StrictInt,
+    StrictStr,
+    ValidationError,
+)
 
-from pushpull.errors import Problem, SpecError
+from pushpull.errors import Problem, SpecError, clip
 from pushpull.spec.reading import DATA_LIMIT, read_bytes
 
 FILE = "vectors.npz"
@@ -153,51 +165,52 @@ class Vectors:
 
     @classmethod
     def load(cls, path: str | Path, n_steps: int, n_agents: int) -> Vectors:
-        """Read a vectors.npz written with a trace of `n_steps` steps and `n_agents` robots."""
+        """Read a vectors.npz written with a trace of `n_steps` steps and `n_agents` robots.
+
+        Nothing is taken on trust: the archive's directory, each array's header (its dtype and
+        shape, against the trace and the terms its description lists) and the memory the
+        arrays need are checked before an array is read; no pickled object is ever loaded.
+        """
+        from pushpull.spec.admission import admit, estimate_trace
+
         name = str(path)
 
         def bad(message: str) -> SpecError:
             hint = "; write the run again with 'pushpull mission run --out DIR'"
             return SpecError([Problem(name, 0, 0, message + hint)])
 
+        raw = read_bytes(path, DATA_LIMIT, "vectors.npz")
         try:
-            raw = io.BytesIO(read_bytes(path, DATA_LIMIT, "vectors.npz"))
-            with np.load(raw, allow_pickle=False) as z:
-                arrays = {k: z[k] for k in ("meta", "agents", "values", "total") if k in z.files}
-        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-            raise bad(f"not a vectors file ({exc})") from None
-        missing = [k for k in ("meta", "agents", "values", "total") if k not in arrays]
-        if missing:
-            raise bad("no " + ", ".join(missing) + " array in the file")
-        try:
-            meta = json.loads(str(arrays["meta"]))
+            members = _npz_members(raw, bad)
+            meta_arr = members.read("meta", "U", (), META_LIMIT)
+            meta = _meta(meta_arr.item(), name, bad)
             terms = [
-                Term(t["role"], t["assemblage"], t["label"], t["behavior"], float(t["gain"]))
-                for t in meta["terms"]
+                Term(t.role, t.assemblage, t.label, t.behavior, float(t.gain)) for t in meta.terms
             ]
-            assemblages = {
-                str(r): {str(s): str(a) for s, a in m.items()}
-                for r, m in meta["assemblages"].items()
-            }
-        except (ValueError, KeyError, TypeError, AttributeError) as exc:
-            raise bad(f"its description (meta) is not readable ({exc!r})") from None
-        if meta.get("format") != FORMAT:
-            raise bad(f"format {meta.get('format')!r}, this version reads format {FORMAT}")
-        agents, values, total = arrays["agents"], arrays["values"], arrays["total"]
-        r, k = len(agents), len(terms)
-        if agents.ndim != 1 or not np.issubdtype(agents.dtype, np.integer):
-            raise bad("agents must be a list of robot numbers")
+            agents = members.read("agents", "iu", (None,), n_agents).astype(np.int64)
+            r, k = len(agents), len(terms)
+            shapes = {"values": (n_steps, r, k, 2), "total": (n_steps, r, 2)}
+            for key, shape in shapes.items():
+                members.expect(key, "f", shape)
+            admit(
+                estimate_trace(0, vector_entries=n_steps * r * (k + 1)),
+                Problem(name, 0, 0, ""),
+                f"reading {name} ({n_steps:,} steps of {r:,} robots, {k:,} terms)",
+                "Read it where more memory is free, or record fewer robots (--vectors).",
+            )
+            values = members.read("values", "f", shapes["values"])
+            total = members.read("total", "f", shapes["total"])
+        except _Wrong as exc:
+            raise bad(str(exc)) from None
+        except _UNREADABLE as exc:
+            raise bad(f"not a vectors file ({clip(str(exc), 200)})") from None
         if len(set(agents.tolist())) != r or (
             r and not 0 <= agents.min() <= agents.max() < n_agents
         ):
             raise bad(f"agents must be distinct robot numbers from 0 to {n_agents - 1}")
-        if values.shape != (n_steps, r, k, 2):
-            raise bad(f"values has shape {values.shape}, expected {(n_steps, r, k, 2)}")
-        if total.shape != (n_steps, r, 2):
-            raise bad(f"total has shape {total.shape}, expected {(n_steps, r, 2)}")
         if not (np.isfinite(values).all() and np.isfinite(total).all()):
             raise bad("values and total must be finite numbers")
-        return cls(agents, terms, values.astype(float), total.astype(float), assemblages)
+        return cls(agents, terms, values.astype(float), total.astype(float), meta.assemblages)
 
     @classmethod
     def from_run(cls, team, result, trial: int = 0) -> Vectors | None:
@@ -211,6 +224,179 @@ class Vectors:
             total=np.asarray(result.trace_total[:, trial], dtype=float),
             assemblages=team_assemblages(team),
         )
+
+
+#: The most characters of a vectors file's description (its `meta` array).
+META_LIMIT = 4 * 2**20
+#: The arrays of a vectors.npz, and the most entries its directory may list.
+ARRAYS = ("meta", "agents", "values", "total")
+MAX_MEMBERS = 16
+
+
+class _TermMeta(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    name: StrictStr | None = None
+    role: StrictStr
+    assemblage: StrictStr
+    label: StrictStr
+    behavior: StrictStr
+    gain: StrictFloat
+
+
+class _Meta(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    format: StrictInt
+    terms: list[_TermMeta]
+    assemblages: dict[StrictStr, dict[StrictStr, StrictStr]]
+
+
+class _RecordedMeta(BaseModel):
+    """The vectors' description an MCAP recording holds (pushpull.outputs.mcap)."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    agents: list[Annotated[StrictInt, Field(ge=0)]]
+    terms: list[_TermMeta]
+    assemblages: dict[StrictStr, dict[StrictStr, StrictStr]]
+
+
+def _meta(text: str, name: str, bad) -> _Meta:
+    """The description of a vectors file, checked: its strings, numbers and keys."""
+    from pushpull.spec.admission import check_values, parse_json, schema_error
+
+    data = parse_json(text, name, "its description (meta)")
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        got = data.get("format") if isinstance(data, dict) else None
+        raise bad(f"format {clip(repr(got), 40)}, this version reads format {FORMAT}")
+    check_values(data, name, ("meta",), line=0)
+    try:
+        return _Meta.model_validate(data)
+    except ValidationError as exc:
+        raise bad(f"its description is not readable: {schema_error(exc, ('meta',))}") from None
+
+
+def recorded_meta(
+    data: object, name: str
+) -> tuple[list[int], list[Term], dict[str, dict[str, str]]]:
+    """(agents, terms, assemblages) of the vectors' description in an MCAP recording."""
+    from pushpull.spec.admission import check_values, refused, schema_error
+
+    check_values(data, name, ("vectors",), line=0)
+    try:
+        m = _RecordedMeta.model_validate(data)
+    except ValidationError as exc:
+        raise refused(name, f"{schema_error(exc, ('vectors',))}", 0, 0) from None
+    terms = [Term(t.role, t.assemblage, t.label, t.behavior, float(t.gain)) for t in m.terms]
+    return m.agents, terms, m.assemblages
+
+
+class _Wrong(Exception):
+    """An array of the archive is not what the trace and the description say it is."""
+
+
+#: What reading a damaged archive raises: a bad directory, compressed data that does not
+#: decompress, a method or an encryption zipfile cannot read, a truncated member.
+_UNREADABLE = (
+    OSError,
+    ValueError,
+    EOFError,
+    zipfile.BadZipFile,
+    zlib.error,
+    struct.error,
+    NotImplementedError,
+    RuntimeError,
+)
+
+
+class _Members:
+    """The arrays of an .npz archive, each read only once its header says what it should."""
+
+    def __init__(self, zf: zipfile.ZipFile):
+        self.zf = zf
+        self.infos = {i.filename: i for i in zf.infolist()}
+
+    def _header(self, key: str) -> tuple[tuple[int, ...], np.dtype]:
+        info = self.infos.get(f"{key}.npy")
+        if info is None:
+            raise _Wrong(f"no {key} array in the file")
+        with self.zf.open(info) as fp:
+            version = np.lib.format.read_magic(fp)
+            if version == (1, 0):
+                shape, _, dtype = np.lib.format.read_array_header_1_0(fp)
+            elif version == (2, 0):
+                shape, _, dtype = np.lib.format.read_array_header_2_0(fp)
+            else:
+                raise ValueError(f"{key}: an array of .npy format {version}")
+        return shape, dtype
+
+    def expect(self, key: str, kinds: str, shape: tuple, most: int | None = None) -> None:
+        """Refuse (`_Wrong`) an array whose dtype kind is not one of `kinds` or whose shape
+        is not `shape` (None: any length, at most `most`); `most` also bounds a text's
+        length."""
+        got, dtype = self._header(key)
+        if dtype.kind not in kinds or dtype.hasobject or dtype.fields is not None:
+            raise _Wrong(f"{key} holds {dtype}, not the numbers or text a run writes")
+        if len(got) != len(shape) or any(
+            w is not None and g != w for g, w in zip(got, shape, strict=True)
+        ):
+            want = tuple("N" if w is None else w for w in shape)
+            raise _Wrong(f"{key} has shape {got}, expected {want}")
+        if most is not None and any(g > most for g, w in zip(got, shape, strict=True) if w is None):
+            raise _Wrong(f"{key} lists {max(got):,} entries, more than {most:,}")
+        if dtype.kind == "U" and most is not None and dtype.itemsize // 4 > most:
+            raise _Wrong(f"{key} is a text of {dtype.itemsize // 4:,} characters")
+        if dtype.kind in "iuf" and dtype.itemsize > 8:
+            raise _Wrong(f"{key} holds {dtype}, not the numbers a run writes")
+
+    def read(self, key: str, kinds: str, shape: tuple, most: int | None = None) -> np.ndarray:
+        self.expect(key, kinds, shape, most)
+        with self.zf.open(self.infos[f"{key}.npy"]) as fp:
+            return np.lib.format.read_array(fp, allow_pickle=False)
+
+
+def _npz_members(raw: bytes, bad) -> _Members:
+    """The archive of an .npz file, once its directory lists a few entries (a directory of
+    millions would fill memory before one array is read)."""
+    buf = io.BytesIO(raw)
+    end = zipfile._EndRecData(buf)  # type: ignore[attr-defined]
+    if not end:
+        raise ValueError("not a zip archive")
+    if end[zipfile._ECD_ENTRIES_TOTAL] > MAX_MEMBERS or end[zipfile._ECD_SIZE] > MAX_MEMBERS * 4096:  # type: ignore[attr-defined]
+        raise bad(f"its directory lists more than the {len(ARRAYS)} arrays of a vectors file")
+    return _Members(zipfile.ZipFile(buf))
+
+
+def check_vectors(v: Vectors, world: dict, name: str) -> None:
+    """The vectors must describe the trace's team: its roles, every state of each, and terms
+    of those roles."""
+    hint = "; write the run again with 'pushpull mission run --out DIR'"
+    roles = world["roles"]
+    for role, names in world["states"].items():
+        a, b = roles[role]
+        if b > a and set(v.assemblages.get(role, {})) != set(names):
+            raise SpecError(
+                [
+                    Problem(
+                        name,
+                        0,
+                        0,
+                        f"the vectors describe other states for role {role} than the trace" + hint,
+                    )
+                ]
+            )
+    seen: set[str] = set()
+    for t in v.terms:
+        if t.role not in roles or t.name in seen:
+            raise SpecError(
+                [
+                    Problem(
+                        name,
+                        0,
+                        0,
+                        f"term {clip(t.name, 80)} is not one term of a role of the trace" + hint,
+                    )
+                ]
+            )
+        seen.add(t.name)
 
 
 def check_robots(robots: Sequence[int], n_agents: int, what: str = "--vectors") -> None:
@@ -227,6 +413,8 @@ __all__ = [
     "Term",
     "Vectors",
     "check_robots",
+    "check_vectors",
+    "recorded_meta",
     "team_assemblages",
     "team_terms",
     "term_colors",
