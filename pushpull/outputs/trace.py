@@ -3,6 +3,15 @@
 A trace is read from the folder `pushpull mission run --out DIR` writes (trace.csv, with
 summary.json beside it describing the world), from an MCAP recording, or taken straight from a
 run in memory. Every view (figures, animations, the replay page, comparisons) draws from it.
+
+The files read may come from anyone, so nothing they claim is taken on trust. The `world`
+block is checked whole by one schema (`check_world`): every key and type, every string by
+`pushpull.escaping.text_problem`, every number for being finite and within `COORD_LIMIT`, the
+roles as consecutive ranges of robots, and every index (a node, an edge, a transition) within
+what it indexes. A size is checked against what the file holds before anything of that size
+is allocated: the robots the world claims against the rows trace.csv has, each row's step
+against the steps those rows can hold, and the whole against the memory this machine has free
+(`pushpull.spec.admission.estimate_trace`). Anything else is one located `SpecError`.
 """
 
 from __future__ import annotations
@@ -11,16 +20,29 @@ import csv
 import io
 import math
 import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, StrictFloat, StrictInt, StrictStr, ValidationError
 
-from pushpull.errors import Problem, SpecError
+from pushpull.errors import Problem, SpecError, clip
+from pushpull.escaping import csv_cell, printable
 from pushpull.outputs.vectors import FILE as VECTORS_FILE
-from pushpull.outputs.vectors import Vectors
-from pushpull.spec.reading import DATA_LIMIT, load_json, read_text
+from pushpull.outputs.vectors import Vectors, check_vectors
+from pushpull.spec.admission import (
+    COORD_LIMIT,
+    REWRITE,
+    Count,
+    check_values,
+    check_world,
+    n_agents,
+    refused,
+    schema_error,
+)
+from pushpull.spec.reading import DATA_LIMIT, display_path, load_json, read_text
 
 if TYPE_CHECKING:
     from pushpull.views.style import Style
@@ -70,6 +92,13 @@ class Trace:
 
         return role_states(self.world)
 
+    def stretches(self) -> int:
+        """How many stretches of one robot in one state the trace holds (the paths a figure
+        draws, one line each)."""
+        if not self.n_steps:
+            return 0
+        return self.n_agents + int(np.count_nonzero(np.diff(self.state, axis=0)))
+
     def colors(self, style: Style) -> np.ndarray:
         """[T, N] '#rrggbb' strings: each robot's colour at each step."""
         palette = style.palette(self.role_states())
@@ -106,150 +135,226 @@ class Trace:
     def load(cls, path: str | Path) -> Trace:
         """Read a run folder, its trace.csv, or a recording FILE.mcap; every problem is a
         located `SpecError`."""
-        path = Path(path)
-        # Only existence is checked here: the reading layer names a FIFO, a device or a loop.
-        if path.suffix.lower() == ".mcap" and not path.is_dir() and os.path.lexists(path):
-            from pushpull.outputs.mcap import read_recording
-
-            return cls(**read_recording(path))
-        csv_path = path / "trace.csv" if path.is_dir() else path
-        summary_path = csv_path.parent / "summary.json"
-        hint = "give a folder written by 'pushpull mission run --out DIR', or its trace.csv"
-        if not path.exists():
-            raise SpecError([Problem(str(path), 0, 0, f"no such file or folder; {hint}")])
-        if not os.path.lexists(csv_path):
-            raise SpecError([Problem(str(csv_path), 0, 0, f"no trace.csv here; {hint}")])
-        if not os.path.lexists(summary_path):
-            raise SpecError(
-                [
-                    Problem(
-                        str(summary_path),
-                        0,
-                        0,
-                        "no summary.json beside the trace (it describes the arena and the "
-                        f"roles); {hint}",
-                    )
-                ]
-            )
-        summary = _read_summary(summary_path)
-        world = summary["world"]
-        pos, state = _read_csv(csv_path, world)
-        title = summary.get("scenario", "")
-        if "seed" in summary:
-            title += f": seed {summary['seed']}, trial {summary.get('trial', 0)}"
-        vectors_path = csv_path.parent / VECTORS_FILE
-        vectors = None
-        if vectors_path.is_file():
-            vectors = Vectors.load(vectors_path, pos.shape[0], pos.shape[1])
-            _check_vectors(vectors, world, vectors_path)
-        return cls(world=world, pos=pos, state=state, title=title, vectors=vectors)
+        return read_run(path)[0]
 
 
-def _check_vectors(v: Vectors, world: dict[str, Any], path: Path) -> None:
-    """The vectors must describe the trace's team: its roles and every state of each."""
-    for role, names in world["states"].items():
-        a, b = world["roles"][role]
-        if b > a and set(v.assemblages.get(role, {})) != set(names):
-            raise SpecError(
-                [
-                    Problem(
-                        str(path),
-                        0,
-                        0,
-                        f"the vectors describe other states for role {role} than the trace; "
-                        "write the run again with 'pushpull mission run --out DIR'",
-                    )
-                ]
-            )
+def read_run(path: str | Path) -> tuple[Trace, dict[str, Any]]:
+    """The trace of a run folder, its trace.csv or a recording FILE.mcap, and the fields of
+    its summary.json that readers use (checked; empty for a recording)."""
+    path = Path(path)
+    # Only existence is checked here: the reading layer names a FIFO, a device or a loop.
+    if path.suffix.lower() == ".mcap" and not path.is_dir() and os.path.lexists(path):
+        from pushpull.outputs.mcap import read_recording
 
-
-def _read_summary(path: Path) -> dict[str, Any]:
-    summary = load_json(path, what="summary.json")
-    world = summary.get("world") if isinstance(summary, dict) else None
-    need = ("bounds", "regions", "obstacles", "roles", "states")
-    if not isinstance(world, dict) or any(k not in world for k in need):
+        return Trace(**read_recording(path)), {}
+    csv_path = path / "trace.csv" if path.is_dir() else path
+    summary_path = csv_path.parent / "summary.json"
+    hint = "give a folder written by 'pushpull mission run --out DIR', or its trace.csv"
+    if not path.exists():
+        raise SpecError([Problem(str(path), 0, 0, f"no such file or folder; {hint}")])
+    if not os.path.lexists(csv_path):
+        raise SpecError([Problem(str(csv_path), 0, 0, f"no trace.csv here; {hint}")])
+    if not os.path.lexists(summary_path):
         raise SpecError(
             [
                 Problem(
-                    str(path),
-                    1,
-                    1,
-                    "no 'world' block with " + ", ".join(need) + "; write the run again with "
-                    "this version of 'pushpull mission run --out DIR'",
+                    str(summary_path),
+                    0,
+                    0,
+                    "no summary.json beside the trace (it describes the arena and the "
+                    f"roles); {hint}",
                 )
             ]
         )
-    b = world["bounds"]
-    if not (
-        isinstance(b, list)
-        and len(b) == 4
-        and all(isinstance(v, int | float) and math.isfinite(v) for v in b)
-        and b[0] < b[2]
-        and b[1] < b[3]
-    ):
-        raise SpecError(
-            [Problem(str(path), 1, 1, "world.bounds must be four finite numbers x0, y0, x1, y1")]
+    summary = _read_summary(summary_path)
+    world = summary["world"]
+    pos, state = _read_csv(csv_path, world, str(summary_path))
+    _check_summary_sizes(summary, world, pos.shape[0], str(summary_path))
+    title = summary.get("scenario") or ""
+    if summary.get("seed") is not None:
+        title += f": seed {summary['seed']}, trial {summary.get('trial') or 0}"
+    vectors_path = csv_path.parent / VECTORS_FILE
+    vectors = None
+    if vectors_path.is_file():
+        vectors = Vectors.load(vectors_path, pos.shape[0], pos.shape[1])
+        check_vectors(vectors, world, str(vectors_path))
+    return Trace(world=world, pos=pos, state=state, title=title, vectors=vectors), summary
+
+
+# --- summary.json --------------------------------------------------------------------------------
+
+
+class _Library(BaseModel):
+    model_config = ConfigDict(extra="allow", allow_inf_nan=False)
+    version: StrictStr | StrictFloat | None = None
+    generation: StrictStr | StrictFloat | None = None
+
+
+class _Robotarium(BaseModel):
+    model_config = ConfigDict(extra="allow", allow_inf_nan=False)
+    library_report: list[StrictStr] | None = None
+    library: _Library | None = None
+
+
+class _Summary(BaseModel):
+    """The fields of summary.json that readers use (the rest is for people)."""
+
+    model_config = ConfigDict(extra="allow", allow_inf_nan=False)
+    scenario: StrictStr | None = None
+    seed: StrictInt | None = None
+    trial: Count | None = None
+    steps: Count | None = None
+    team: dict[StrictStr, Count] | None = None
+    measure_role: StrictStr | None = None
+    measure_region: StrictStr | None = None
+    robotarium: _Robotarium | None = None
+
+
+def _read_summary(path: Path) -> dict[str, Any]:
+    name = str(path)
+    summary = load_json(path, what="summary.json")
+    if not isinstance(summary, dict):
+        raise refused(name, "summary.json must be a JSON object with a 'world' block; " + REWRITE)
+    world = check_world(summary.get("world"), name)
+    used = {k: summary[k] for k in _Summary.model_fields if k in summary}
+    check_values(used, name)
+    try:
+        _Summary.model_validate(used)
+    except ValidationError as exc:
+        raise refused(name, f"{schema_error(exc, ())}; {REWRITE}") from None
+    used["world"] = world
+    return used
+
+
+def _check_summary_sizes(summary: dict[str, Any], world: dict, steps: int, name: str) -> None:
+    """What summary.json says of the run's size and measure holds in its trace and world."""
+    ran = summary.get("steps")
+    if ran is not None and ran > steps - 1:
+        raise refused(
+            name, f"steps is {ran:,}, but trace.csv holds steps 0 to {steps - 1:,}; {REWRITE}"
         )
-    return summary
+    team = summary.get("team")
+    spans = {r: b - a for r, (a, b) in world["roles"].items()}
+    if team is not None and team != spans:
+        raise refused(name, f"team {team} is not the robots of world.roles {spans}; {REWRITE}")
+    role, region = summary.get("measure_role"), summary.get("measure_region")
+    if role is not None and role not in world["roles"]:
+        raise refused(name, f"measure_role '{printable(role)}' is not a role of its world")
+    if region is not None and region not in world["regions"]:
+        raise refused(name, f"measure_region '{printable(region)}' is not a region of its world")
 
 
-def _read_csv(path: Path, world: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+# --- trace.csv -----------------------------------------------------------------------------------
+
+_WHOLE = re.compile(r"-?[0-9]{1,18}")
+
+
+def _whole(cell: str, what: str) -> int:
+    if not _WHOLE.fullmatch(cell):
+        raise ValueError(f"{what} {clip(printable(cell), 40)!r} is not a whole number")
+    return int(cell)
+
+
+def _coordinate(cell: str, what: str) -> float:
+    v = float(cell)  # its ValueError says "could not convert string to float: ..."
+    if not (math.isfinite(v) and abs(v) <= COORD_LIMIT):
+        raise ValueError(
+            f"{what} is {clip(printable(cell), 40)}: a coordinate is a finite number of metres "
+            f"(at most {COORD_LIMIT:g} from the origin)"
+        )
+    return v
+
+
+def _names(names: list[str]) -> dict[str, int]:
+    """Each name's index, also under the form a spreadsheet-safe CSV writer gives it
+    (`escaping.csv_cell`); a name itself wins over another's written form."""
+    out: dict[str, int] = {}
+    for k, s in enumerate(names):
+        written = csv_cell(s)
+        if isinstance(written, str) and written != s:
+            out[written] = k
+    out.update({s: k for k, s in enumerate(names)})
+    return out
+
+
+def _read_csv(path: Path, world: dict[str, Any], summary: str) -> tuple[np.ndarray, np.ndarray]:
+    from pushpull.spec.admission import admit, estimate_trace
+
     name = str(path)
     text = read_text(path, DATA_LIMIT, what="trace.csv")
-    if text.split("\n", 1)[0].strip() != ",".join(HEADER):
+    end = text.find("\n")
+    if text[: end if end >= 0 else len(text)].strip() != ",".join(HEADER):
         # Not quoted: a file that is not a trace may hold anything.
         raise SpecError(
             [Problem(name, 1, 1, f"the header must be {','.join(HEADER)}: this is not a trace.csv")]
         )
+    n = n_agents(world)
+    # A row takes at least one line: the file holds at most this many rows after its header.
+    most = text.count("\n")
+    if n > most:
+        raise refused(
+            summary,
+            f"world.roles claims {n:,} robots, but trace.csv has at most {most:,} rows "
+            f"(one per robot per step); {REWRITE}",
+        )
+    steps_most = most // n
+    admit(
+        estimate_trace(steps_most * n, text_bytes=len(text)),
+        Problem(name, 0, 0, ""),
+        f"reading {display_path(path)} ({most:,} rows of {n:,} robots)",
+        "Read it where more memory is free, or write a shorter run.",
+    )
+    role_of = [""] * n
+    for role, (a, b) in world["roles"].items():
+        role_of[a:b] = [role] * (b - a)
+    role_cells = {r: {r, str(csv_cell(r))} for r in world["roles"]}
+    index = {r: _names(world["states"][r]) for r in world["roles"]}
+    pos = np.zeros((steps_most, n, 2))
+    state = np.zeros((steps_most, n), dtype=np.int64)
+    line_of = np.zeros((steps_most, n), dtype=np.int64)  # 0: no row yet
+    last = -1
     rows = _csv_rows(text, name)
     next(rows)
-    roles = world["roles"]
-    n = max((b for _, b in roles.values()), default=0)
-    role_of = [""] * n
-    for role, (a, b) in roles.items():
-        for i in range(a, b):
-            role_of[i] = role
-    index = {r: {s: k for k, s in enumerate(world["states"][r])} for r in roles}
-    steps: list[int] = []
-    agents: list[int] = []
-    xy: list[tuple[float, float]] = []
-    states: list[int] = []
-    first_line: dict[tuple[int, int], int] = {}
-    for line, row in enumerate(rows, start=2):
+    for line, row in rows:
         try:
             if len(row) != 6:
                 raise ValueError(f"expected 6 columns, got {len(row)}")
-            t, i = int(row[0]), int(row[1])
+            t, i = _whole(row[0], "step"), _whole(row[1], "agent")
             if t < 0:
                 raise ValueError(f"step {t} is negative")
+            if t >= steps_most:
+                raise ValueError(
+                    f"step {t:,} is beyond what the file holds: {most:,} rows of {n:,} robots "
+                    f"are at most {steps_most:,} steps"
+                )
             if not 0 <= i < n:
                 raise ValueError(f"agent {i} is not in the team (agents 0 to {n - 1})")
-            if row[2] != role_of[i]:
-                raise ValueError(f"agent {i} is a {role_of[i]}, not a {row[2]}")
-            if row[5] not in index[row[2]]:
-                known = ", ".join(index[row[2]])
-                raise ValueError(f"'{row[5]}' is not a state of {row[2]} (states: {known})")
-            x, y = float(row[3]), float(row[4])
-            if (t, i) in first_line:
+            role = role_of[i]
+            if row[2] not in role_cells[role]:
+                raise ValueError(f"agent {i} is a {role}, not a {clip(printable(row[2]), 60)}")
+            k = index[role].get(row[5])
+            if k is None:
+                known = ", ".join(world["states"][role])
                 raise ValueError(
-                    f"a second row for agent {i} at step {t} (the first is at line "
-                    f"{first_line[t, i]})"
+                    f"'{clip(printable(row[5]), 60)}' is not a state of {role} (states: {known})"
+                )
+            x, y = _coordinate(row[3], "x"), _coordinate(row[4], "y")
+            if line_of[t, i]:
+                raise ValueError(
+                    f"a second row for agent {i} at step {t} (the first is at line {line_of[t, i]})"
                 )
         except ValueError as exc:
-            raise SpecError([Problem(name, line, 1, str(exc))]) from None
-        first_line[t, i] = line
-        steps.append(t)
-        agents.append(i)
-        xy.append((x, y))
-        states.append(index[row[2]][row[5]])
-    if not steps:
+            raise SpecError([Problem(name, line, 1, printable(str(exc)))]) from None
+        line_of[t, i] = line
+        pos[t, i] = (x, y)
+        state[t, i] = k
+        last = max(last, t)
+    if last < 0:
         raise SpecError([Problem(name, 1, 1, "the trace has no rows")])
-    t_arr, i_arr = np.asarray(steps), np.asarray(agents)
-    n_steps = int(t_arr.max()) + 1
-    seen = np.zeros((n_steps, n), dtype=bool)
-    seen[t_arr, i_arr] = True
-    if not seen.all():
-        t, i = np.argwhere(~seen)[0]
+    n_steps = last + 1
+    missing = line_of[:n_steps] == 0
+    if missing.any():
+        t, i = np.argwhere(missing)[0]
         raise SpecError(
             [
                 Problem(
@@ -260,24 +365,24 @@ def _read_csv(path: Path, world: dict[str, Any]) -> tuple[np.ndarray, np.ndarray
                 )
             ]
         )
-    pos = np.zeros((n_steps, n, 2))
-    state = np.zeros((n_steps, n), dtype=np.int64)
-    pos[t_arr, i_arr] = np.asarray(xy)
-    state[t_arr, i_arr] = np.asarray(states)
-    return pos, state
+    if n_steps == steps_most:
+        return pos, state
+    return pos[:n_steps].copy(), state[:n_steps].copy()
 
 
 def _csv_rows(text: str, name: str):
-    """The rows of a CSV text; a located SpecError for a line the csv module cannot split."""
-    reader = csv.reader(io.StringIO(text))
+    """(line, row) of a CSV text, `line` where the row begins; a located SpecError for a line
+    the csv module cannot split."""
+    reader = csv.reader(io.StringIO(text), strict=True)  # a quote where none can be is refused
     while True:
+        start = reader.line_num + 1
         try:
             row = next(reader)
         except StopIteration:
             return
         except csv.Error as exc:
             raise SpecError([Problem(name, reader.line_num, 1, f"not a CSV row: {exc}")]) from None
-        yield row
+        yield start, row
 
 
 def frame_steps(n_steps: int, every: int = 1) -> list[int]:

@@ -357,6 +357,9 @@ def write_animation(
 
         write_replay(trace, out, every=every, style=style)
         return len(steps)
+    from pushpull.spec.admission import admit_figure
+
+    admit_figure(trace, out, paths=trails)  # a trail per stretch in one state: sized by the trace
     anim = Animator(trace, style, trails=trails)
     progress = Progress(len(steps), label=f"drawing {out.name}", unit="frames", quiet=quiet)
 

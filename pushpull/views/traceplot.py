@@ -188,8 +188,11 @@ def plot_trace(trace: Trace, style: Style | None = None):
 def write_plot(trace: Trace, out: str | Path, style: Style | None = None) -> Path:
     """Save the trace's figure; the format (png, svg, pdf) comes from the file's suffix."""
 
+    from pushpull.spec.admission import admit_figure
+
     out = Path(out)
     fmt = check_figure_path(out)
+    admit_figure(trace, out)  # a line per stretch in one state: sized by the trace
     fig = plot_trace(trace, style)
     buf = io.BytesIO()
     fig.savefig(buf, format=fmt, dpi=150, bbox_inches="tight", pad_inches=0.08)
