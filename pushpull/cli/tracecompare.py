@@ -93,34 +93,62 @@ def _bad(path: str, message: str) -> SpecError:
 
 def load_run(path: str | Path) -> Run:
     """A run folder, its trace.csv, or an exported script's data file; located errors else."""
-    from pushpull.outputs.trace import Trace
-    from pushpull.spec.reading import display_path, load_json
+    from pushpull.outputs.trace import read_run
+    from pushpull.spec.reading import display_path
 
     path = Path(path)
     if path.is_dir() and (path / RUN_FILE).is_file() and not (path / "trace.csv").exists():
         path = path / RUN_FILE
     if path.suffix == ".json" and path.name != "summary.json":
         return _load_robot_file(path)
-    trace = Trace.load(path)
-    folder = path if path.is_dir() else path.parent
-    summary = load_json(folder / "summary.json", what="summary.json")
-    rob = summary.get("robotarium") if isinstance(summary.get("robotarium"), dict) else None
-    report = rob.get("library_report") if rob else None
-    lib = rob.get("library", {}) if rob else {}
+    trace, summary = read_run(path)  # the summary's fields are checked there
+    name = display_path(path)
+    rob = summary.get("robotarium") or {}
+    role = summary.get("measure_role") or "mark"
+    region = summary.get("measure_region") or "goal"
+    _check_measure(role, region, trace.world, name)
     return Run(
-        name=display_path(path),
+        name=name,
         trace=trace,
-        measure_role=str(summary.get("measure_role", "mark")),
-        measure_region=str(summary.get("measure_region", "goal")),
-        library_report=[str(s) for s in report] if isinstance(report, list) else None,
-        library=f"rps {lib.get('version')} ({lib.get('generation')})" if lib else "",
+        measure_role=role,
+        measure_region=region,
+        library_report=rob.get("library_report"),
+        library=_library(rob.get("library")),
     )
+
+
+def _library(lib: Any) -> str:
+    return f"rps {lib.get('version')} ({lib.get('generation')})" if lib else ""
+
+
+def _check_measure(role: str, region: str, world: dict[str, Any], name: str) -> None:
+    from pushpull.escaping import printable
+
+    if region not in world["regions"] or role not in world["roles"]:
+        raise _bad(
+            name,
+            f"measure names role '{printable(role)}' and region '{printable(region)}', "
+            "not in its world",
+        )
+
+
+#: The fields of a Robotarium run file that a comparison reads, besides its world, poses and
+#: states: each with the types it may hold (None: absent or null).
+_RUN_FIELDS: dict[str, tuple[type, ...]] = {
+    "measure": (dict,),
+    "library": (dict,),
+    "library_report": (list,),
+    "startup_iterations": (int,),
+    "to_start": (int, float),
+    "violations": (dict,),
+}
 
 
 def _load_robot_file(path: Path) -> Run:
     import numpy as np
 
     from pushpull.outputs.trace import Trace
+    from pushpull.spec.admission import check_values, check_world, n_agents
     from pushpull.spec.reading import DATA_LIMIT, display_path, load_json
 
     name = display_path(path)
@@ -130,31 +158,38 @@ def _load_robot_file(path: Path) -> Run:
         raise _bad(name, f"not a pushpull Robotarium run file (no format: {RUN_FORMAT}); {hint}")
     if data.get("version") != 1:
         raise _bad(name, "written by a newer pushpull (version is not 1); export again")
-    world = _world(data.get("world"), name)
-    n = max((b for _, b in world["roles"].values()), default=0)
+    world = check_world(data.get("world"), name)
+    read = {k: data.get(k) for k in _RUN_FIELDS}
+    check_values(read, name)
+    for key, kinds in _RUN_FIELDS.items():
+        v = read[key]
+        if v is not None and (not isinstance(v, kinds) or isinstance(v, bool)):
+            raise _bad(name, f"'{key}' must be {' or '.join(k.__name__ for k in kinds)}")
+    measure, lib, report = read["measure"] or {}, read["library"] or {}, read["library_report"]
+    role, region = measure.get("role", "mark"), measure.get("region", "goal")
+    if not (isinstance(role, str) and isinstance(region, str)):
+        raise _bad(name, "'measure' must name a role and a region")
+    if not all(isinstance(v, str | int | float) for v in lib.values()):
+        raise _bad(name, "'library' must hold its version and generation as text")
+    if report is not None and not all(isinstance(s, str) for s in report):
+        raise _bad(name, "'library_report' must be a list of lines of text")
+    _check_measure(role, region, world, name)
+    n = n_agents(world)
     poses = _array(data.get("poses"), name, "poses", float, (None, n, 3))
     states = _array(data.get("states"), name, "states", int, (poses.shape[0], n))
-    for role, (a, b) in world["roles"].items():
-        bad = (states[:, a:b] < 0) | (states[:, a:b] >= len(world["states"][role]))
+    for r, (a, b) in world["roles"].items():
+        bad = (states[:, a:b] < 0) | (states[:, a:b] >= len(world["states"][r]))
         if bad.any():
             t, i = np.argwhere(bad)[0]
-            raise _bad(name, f"states[{t}][{a + i}] is not a state of {role}")
-    measure = data.get("measure")
-    if not isinstance(measure, dict):
-        measure = {}
-    role, region = str(measure.get("role", "mark")), str(measure.get("region", "goal"))
-    if region not in world["regions"] or role not in world["roles"]:
-        raise _bad(name, f"measure names role '{role}' and region '{region}', not in its world")
-    lib = data.get("library") if isinstance(data.get("library"), dict) else {}
-    report = data.get("library_report")
+            raise _bad(name, f"states[{t}][{a + i}] is not a state of {r}")
     return Run(
         name=name,
         trace=Trace(world=world, pos=poses[:, :, :2], state=states, title=name),
         measure_role=role,
         measure_region=region,
-        library_report=[str(s) for s in report] if isinstance(report, list) else None,
-        library=f"rps {lib.get('version')} ({lib.get('generation')})" if lib else "",
-        extra={k: data.get(k) for k in ("startup_iterations", "to_start", "violations")},
+        library_report=report,
+        library=_library(lib),
+        extra={k: read[k] for k in ("startup_iterations", "to_start", "violations")},
     )
 
 
@@ -162,56 +197,30 @@ def _number(v: Any) -> bool:
     return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
 
 
-def _world(world: Any, name: str) -> dict[str, Any]:
-    """The world block, checked as far as the comparison and the plot rely on it."""
-    need = ("bounds", "regions", "obstacles", "roles", "states")
-    if not isinstance(world, dict) or any(k not in world for k in need):
-        raise _bad(name, "no 'world' block with " + ", ".join(need))
-    b = world["bounds"]
-    if not (isinstance(b, list) and len(b) == 4 and all(_number(v) for v in b)):
-        raise _bad(name, "world.bounds must be four finite numbers x0, y0, x1, y1")
-    regions = world["regions"]
-    ok = isinstance(regions, dict) and all(
-        isinstance(r, dict)
-        and isinstance(r.get("center"), list)
-        and len(r["center"]) == 2
-        and all(_number(c) for c in r["center"])
-        and _number(r.get("radius"))
-        for r in regions.values()
-    )
-    if not ok:
-        raise _bad(name, "world.regions must map names to {center: [x, y], radius: r}")
-    roles, states = world["roles"], world["states"]
-    if not (isinstance(roles, dict) and isinstance(states, dict) and set(roles) == set(states)):
-        raise _bad(name, "world.roles and world.states must name the same roles")
-    end = 0
-    for role, span in roles.items():
-        if not (
-            isinstance(span, list)
-            and len(span) == 2
-            and all(isinstance(v, int) and not isinstance(v, bool) for v in span)
-            and span[0] == end
-            and span[1] >= span[0]
-        ):
-            raise _bad(name, f"world.roles.{role} must be [start, stop] following the last role")
-        end = span[1]
-        names = states[role]
-        if not (isinstance(names, list) and names and all(isinstance(s, str) for s in names)):
-            raise _bad(name, f"world.states.{role} must be a list of state names")
-    if not end:
-        raise _bad(name, "world.roles has no robots")
-    return world
+def _nested(value: Any, depth: int) -> bool:
+    """Whether `value` is lists nested `depth` deep with numbers (not booleans, not text that
+    numpy would read as numbers) at the bottom."""
+    level = [value]
+    for _ in range(depth):
+        if not all(isinstance(v, list) for v in level):
+            return False
+        level = [x for v in level for x in v]
+    return all(isinstance(v, int | float) and not isinstance(v, bool) for v in level)
 
 
 def _array(value: Any, name: str, key: str, kind: type, shape: tuple) -> np.ndarray:
     """`value` as an array of `shape` (None: any length, at least 1) of finite numbers."""
     import numpy as np
 
+    from pushpull.spec.admission import COORD_LIMIT
+
     want = " x ".join("T" if s is None else str(s) for s in shape)
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        arr = None
+    arr = None
+    if _nested(value, len(shape)):
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):  # ragged
+            arr = None
     if (
         arr is None
         or arr.ndim != len(shape)
@@ -221,8 +230,10 @@ def _array(value: Any, name: str, key: str, kind: type, shape: tuple) -> np.ndar
         raise _bad(
             name, f"'{key}' must be a {want} array (steps x robots{' x 3' * (kind is float)})"
         )
-    if not np.isfinite(arr).all():
-        raise _bad(name, f"'{key}' holds a value that is not a finite number")
+    if not (np.isfinite(arr).all() and (np.abs(arr) <= COORD_LIMIT).all()):
+        raise _bad(
+            name, f"'{key}' holds a value that is not a finite number (within {COORD_LIMIT:g})"
+        )
     if kind is int:
         if (arr != np.round(arr)).any():
             raise _bad(name, f"'{key}' must hold whole numbers (state indices)")
