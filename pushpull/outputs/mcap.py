@@ -236,7 +236,7 @@ def _scan(raw: bytes, name: str, budget: int) -> tuple[dict[str, str] | None, li
 
     meta: dict[str, str] | None = None
     topics: dict[int, str] = {}
-    messages: list[tuple[int, bytes]] = []
+    kept: dict[str, list[bytes]] = {ROBOTS.topic: [], VECTORS.topic: []}
     left = budget
 
     def bad(message: str) -> SpecError:
@@ -261,16 +261,17 @@ def _scan(raw: bytes, name: str, budget: int) -> tuple[dict[str, str] | None, li
                 elif isinstance(r, Metadata) and r.name == METADATA and meta is None:
                     meta = dict(r.metadata)
                 elif isinstance(r, Message):
-                    messages.append((r.channel_id, r.data))
+                    # A channel comes before its messages: only the topics read are kept.
+                    topic = topics.get(r.channel_id)
+                    if topic in kept:
+                        kept[topic].append(r.data)
     except SpecError:
         raise
     except (McapError, ValueError, KeyError, TypeError, EOFError, OSError, struct.error) as exc:
         raise bad(
             f"not a readable MCAP file written by pushpull ({type(exc).__name__}: {exc})"
         ) from None
-    robots = [d for c, d in messages if topics.get(c) == ROBOTS.topic]
-    vectors = [d for c, d in messages if topics.get(c) == VECTORS.topic]
-    return meta, robots, vectors
+    return meta, kept[ROBOTS.topic], kept[VECTORS.topic]
 
 
 def _decompress(chunk, name: str) -> bytes:
