@@ -4,17 +4,26 @@ DOT and Mermaid describe the graph and leave the layout to Graphviz or Mermaid. 
 same `Drawing` (coordinates in points) as the SVG/PDF/PNG output, so the LaTeX figure matches
 the others and keeps their guarantee that nothing overlaps; its text is set in the document's
 own font at the same sizes.
+
+Every name of a mission or scenario file (states, roles, missions, assemblages, behaviours,
+trigger labels and values, sub-mission files) is data in these files, never syntax: it reaches
+a template only written by the format's function of `pushpull.escaping` (`dot_string`,
+`mermaid_text`, `tikz_text`; `printable` in comments), and identifiers are made by pushpull.
+The templates cannot forget this: they print only `Escaped` text (what those functions and
+pushpull's own syntax return) and numbers, and any other string is an error (`_finalize`).
 """
 
 from __future__ import annotations
 
 import json
 import re
+from collections.abc import Callable, Iterable
 from typing import Any
 
 import networkx as nx
 from jinja2 import Environment, PackageLoader, StrictUndefined
 
+from pushpull import escaping
 from pushpull.views.diagram.geometry import (
     ARROW,
     DOUBLE_GAP,
@@ -23,13 +32,35 @@ from pushpull.views.diagram.geometry import (
     Label,
     Style,
     edge_lines,
-    fmt_gain,
     pretty,
 )
 from pushpull.views.diagram.graph import role_groups, sub_missions
 from pushpull.views.diagram.nodes import node_content, node_subtitle, node_text, rule_offset
+from pushpull.views.diagram.options import DIRECTIONS, SHAPES
 
 _ENV: Environment | None = None
+
+
+class Escaped(str):
+    """Text already written in a diagram format's syntax: the output of that format's escaping
+    function, or syntax pushpull writes itself. The only kind of string a template prints."""
+
+    __slots__ = ()
+
+
+def _finalize(value: object) -> object:
+    """What a template's `{{ ... }}` prints: `Escaped` text, a number or indentation; anything
+    else is a bug (a name that skipped its escaping function) and stops the rendering."""
+    if isinstance(value, Escaped):
+        return value
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return value
+    if isinstance(value, str) and value.strip(" ") == "":  # indentation
+        return value
+    raise TypeError(
+        f"a diagram template printed {type(value).__name__} text that no escaping function "
+        "wrote: pass it through pushpull.escaping"
+    )
 
 
 def env() -> Environment:
@@ -43,15 +74,58 @@ def env() -> Environment:
             trim_blocks=True,
             lstrip_blocks=True,
             keep_trailing_newline=True,
+            finalize=_finalize,
         )
         _ENV.filters["q"] = dot_quote
     return _ENV
 
 
-def header(g: nx.DiGraph) -> str:
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+def _ident(text: str) -> Escaped:
+    """An identifier pushpull made (a TikZ node, a Mermaid state or block, a colour's name)."""
+    if not _IDENT.fullmatch(text):
+        raise ValueError(f"not an identifier pushpull makes: {escaping.printable(text)!r}")
+    return Escaped(text)
+
+
+def _code(text: str) -> Escaped:
+    """Syntax pushpull writes itself from numbers and constants (a path, a font, a style);
+    never text from a file."""
+    return Escaped(text)
+
+
+def _choice(value: str | None, allowed: Iterable[str]) -> Escaped:
+    """An option's value, one of `allowed` (it is written unquoted)."""
+    allowed = tuple(allowed)
+    if value not in allowed:
+        shown = escaping.printable(str(value))
+        raise ValueError(f"'{shown}' is not one of {', '.join(allowed)}")
+    return Escaped(value)
+
+
+def _hex(color: str) -> Escaped:
+    """A colour as TikZ's HTML model reads it: six hex digits."""
+    digits = str(color).lstrip("#")
+    if not re.fullmatch(r"[0-9A-Fa-f]{6}", digits):
+        raise ValueError(f"not a colour #RRGGBB: '{escaping.printable(str(color))}'")
+    return Escaped(digits)
+
+
+def _comment(text: str) -> Escaped:
+    """Text for the rest of a comment line (DOT `//`, TeX `%`): one line, nothing that would
+    end the line or act on a terminal (`escaping.printable`)."""
+    return Escaped(escaping.printable(text))
+
+
+def header(g: nx.DiGraph, name: Callable[[str], str] = str) -> str:
+    """The first line's words, each name from the files written by `name`."""
     if g.graph["kind"] == "team":
-        return f"FSAs of the team of scenario '{g.graph['name']}', drawn by pushpull"
-    return f"FSA of the {g.graph['role']} mission ({g.graph['file']}), drawn by pushpull"
+        return f"FSAs of the team of scenario '{name(g.graph['name'])}', drawn by pushpull"
+    return (
+        f"FSA of the {name(g.graph['role'])} mission ({name(g.graph['file'])}), drawn by pushpull"
+    )
 
 
 def _initial(g: nx.DiGraph, role: str | None) -> str:
@@ -77,10 +151,9 @@ def _watch_text(g: nx.DiGraph, u: str, v: str, data: dict) -> list[str]:
 
 
 # --- DOT -------------------------------------------------------------------------------------
-def dot_quote(text: str) -> str:
-    """A DOT double-quoted string (newlines become centred line breaks)."""
-    body = text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
-    return f'"{body}"'
+def dot_quote(text: str) -> Escaped:
+    """A DOT double-quoted string (an ID or a label; newlines become centred line breaks)."""
+    return Escaped(escaping.dot_string(text))
 
 
 def node_lines(data: dict, style: Style) -> list[str]:
@@ -95,17 +168,27 @@ def node_lines(data: dict, style: Style) -> list[str]:
     return lines
 
 
+def _start_id(g: nx.DiGraph, role: str | None) -> str:
+    """The invisible node the initial arrow starts from: a name no state has."""
+    start = "__start" if role is None else f"__start.{role}"
+    while start in g:
+        start = "_" + start
+    return start
+
+
 def to_dot(g: nx.DiGraph, style: Style, layout: str, direction: str, title: str | None, stem="fsa"):
-    """Graphviz DOT text of a mission or team graph."""
+    """Graphviz DOT text of a mission or team graph.
+
+    Every ID and label is a quoted string (`dot_quote`, the template's `q` filter): node IDs
+    are the graph's node names, quoted, so that a name can hold any text."""
     col = style.colors
     clusters = []
     for role, nodes in role_groups(g):
-        start = "__start" if role is None else f"__start.{role}"
         clusters.append(
             {
                 "role": role or "",
                 "frame": role is not None,
-                "start": start,
+                "start": _start_id(g, role),
                 "initial": _initial(g, role),
                 "nodes": [
                     {
@@ -135,16 +218,19 @@ def to_dot(g: nx.DiGraph, style: Style, layout: str, direction: str, title: str 
         env()
         .get_template("fsa.dot.j2")
         .render(
-            header=header(g),
-            stem=stem,
+            header=_comment(header(g)),
+            # the command to render it, to copy into a shell: file names quoted for one
+            dot_file=_comment(escaping.shell_word(f"{stem}.dot")),
+            pdf_file=_comment(escaping.shell_word(f"{stem}.pdf")),
             name=g.graph.get("role") or g.graph.get("name"),
-            rankdir=direction,
-            layout="circo" if layout == "circular" else None,
+            rankdir=_choice(direction, DIRECTIONS),
+            layout=_code("circo") if layout == "circular" else None,
             title=title,
             font=style.font,
             size=_num(style.size),
+            title_size=_num(style.size + 1),
             label_size=_num(style.label_size),
-            shape="box" if style.detail else style.shape,
+            shape=_choice("box" if style.detail else style.shape, ("box", *SHAPES)),
             node_style="rounded,filled" if style.detail else "filled",
             clusters=clusters,
             watches=watches,
@@ -154,25 +240,62 @@ def to_dot(g: nx.DiGraph, style: Style, layout: str, direction: str, title: str 
 
 
 # --- Mermaid ---------------------------------------------------------------------------------
-_MERMAID_ID = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
-_MERMAID_ENTITIES = {
-    "#": "#35;",
-    ";": "#59;",
-    ":": "#58;",
-    '"': "#quot;",
-    "<": "#lt;",
-    ">": "#gt;",
-}
-_MERMAID_RESERVED = {"state", "note", "end", "direction", "as", "classdef", "class", "style"}
+#: Label text for Mermaid (its numeric entities, `#34;`, are shown as the characters).
+mermaid_text = escaping.mermaid_text
+
+_MERMAID_PLAIN = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+# Words Mermaid's state diagram reads as keywords, in any case ("default" even as a prefix).
+_MERMAID_RESERVED = {
+    "accdescr", "acctitle", "as", "bt", "call", "callback", "choice", "class", "classdef",
+    "click", "concurrent", "default", "direction", "end", "fork", "hide", "href", "join",
+    "left", "link", "lr", "note", "of", "right", "rl", "scale", "state", "statediagram",
+    "style", "tb", "title",
+}  # fmt: skip
+_GENERATED = re.compile(r"(s|role)[0-9]+")
 
 
-def mermaid_text(text: str) -> str:
-    """Text safe on a Mermaid line: the characters Mermaid reads as syntax become entities."""
-    return "".join(_MERMAID_ENTITIES.get(ch, ch) for ch in text)
+def _plain_id(key: str) -> str | None:
+    """The Mermaid ID of a node or role named `key` when every part of the name is a plain
+    identifier (the part separators "." and "/" written "_"), else None: a generated ID."""
+    base = key.replace(".", "_").replace("/", "_")
+    low = base.lower()
+    if (
+        not _MERMAID_PLAIN.fullmatch(base)
+        or low in _MERMAID_RESERVED
+        or low.startswith("default")
+        or _GENERATED.fullmatch(base)
+    ):
+        return None
+    return base
 
 
-def _role_id(role: str) -> str:
-    return "role_" + re.sub(r"\W", "_", role)
+def mermaid_ids(g: nx.DiGraph) -> tuple[dict[str, str], dict[str, str]]:
+    """The Mermaid IDs of the graph's nodes and of its roles' blocks: the name itself where it
+    is a plain identifier (so that the file reads well), `s0`, `s1`, ... (`role0`, ...) where it
+    is not. No name that is not a plain identifier becomes one, and no two IDs are equal."""
+    used: set[str] = set()
+
+    def unique(base: str) -> str:
+        while base in used:
+            base += "_"
+        used.add(base)
+        return base
+
+    roles = {}
+    for i, role in enumerate(g.graph.get("roles", [])):
+        plain = _plain_id(role)
+        roles[role] = unique(f"role_{plain}" if plain else escaping.mermaid_id(i, "role"))
+    nodes = {}
+    for i, n in enumerate(g.nodes):
+        plain = _plain_id(n)
+        nodes[n] = unique(plain if plain else escaping.mermaid_id(i))
+    return nodes, roles
+
+
+def _note_form(text: str) -> str:
+    """How a note is written: over lines ("block"), unless its text holds the words that end
+    such a note, when it goes on one line after `:` (which `mermaid_text` escapes)."""
+    return "line" if "note" in text.lower() else "block"
 
 
 def to_mermaid(g: nx.DiGraph, style: Style, direction: str, title: str | None) -> str:
@@ -183,23 +306,27 @@ def to_mermaid(g: nx.DiGraph, style: Style, direction: str, title: str | None) -
     transition between states of different blocks (out of a sub-mission) is written at the top
     level, outside every block. Mermaid cannot draw an arrow into a composite state's inside
     from another's, so in a team view each cross-role link is written as a note on the
-    watching role."""
-    ids: dict[str, str] = {}
-    for n in g.nodes:
-        base = re.sub(r"\W", "_", n.replace(".", "_"))
-        if not _MERMAID_ID.fullmatch(base) or base.lower() in _MERMAID_RESERVED:
-            base = f"s_{base}"
-        while base in ids.values():
-            base += "_"
-        ids[n] = base
+    watching role.
+
+    Names are only ever labels (`mermaid_text`, inside quotes or after ` : `); IDs are
+    pushpull's (`mermaid_ids`)."""
+    node_ids, role_ids = mermaid_ids(g)
+    ids = {n: _ident(i) for n, i in node_ids.items()}
+
+    def label(text: str) -> Escaped:
+        return Escaped(mermaid_text(text))
+
+    def tail(text: str) -> Escaped:  # after an edge or a state ID: its label, if any
+        return Escaped(f" : {text}" if text else "")
+
     blocks = []
     crossing = []  # transitions between two blocks, written at the top level
     for role, nodes in role_groups(g):
         prefix = "" if role is None else f"{role}."
         scope = {n: prefix + g.nodes[n].get("cluster", "") for n in nodes}
         top: dict[str, Any] = {
-            "title": mermaid_text(role or ""),
-            "id": _role_id(role) if role else "",
+            "title": label(role or ""),
+            "id": _ident(role_ids[role]) if role else Escaped(""),
             "frame": role is not None,
             "initial": ids[_initial(g, role)],
             "entries": [],
@@ -212,7 +339,7 @@ def to_mermaid(g: nx.DiGraph, style: Style, direction: str, title: str | None) -
             inner = block[scope[n]]
             if data.get("runs"):
                 sub = {
-                    "title": mermaid_text(f"{data['state']} · {data['runs']}"),
+                    "title": label(f"{data['state']} · {data['runs']}"),
                     "id": ids[n],
                     "frame": True,
                     "initial": None,
@@ -228,10 +355,10 @@ def to_mermaid(g: nx.DiGraph, style: Style, direction: str, title: str | None) -
                 {
                     "block": None,
                     "id": ids[n],
-                    "name": mermaid_text(data["state"]),
+                    "name": label(data["state"]),
                     # without a declaration, a description line would replace the name
                     "declare": ids[n] != data["state"] or bool(lines),
-                    "lines": [mermaid_text(pretty(x)) for x in lines],
+                    "lines": [label(pretty(x)) for x in lines],
                 }
             )
             if data["final"]:
@@ -243,7 +370,7 @@ def to_mermaid(g: nx.DiGraph, style: Style, direction: str, title: str | None) -
             edge = {
                 "u": ids[u],
                 "v": ids[v],
-                "label": "<br>".join(mermaid_text(x) for x in edge_lines(d["label"])),
+                "tail": tail("<br>".join(mermaid_text(x) for x in edge_lines(d["label"]))),
             }
             if scope[u] == scope[v]:
                 block[scope[u]]["edges"].append(edge)
@@ -255,14 +382,22 @@ def to_mermaid(g: nx.DiGraph, style: Style, direction: str, title: str | None) -
         if d.get("kind") == "watch":
             role = g.nodes[v]["role"]
             for text in _watch_text(g, u, v, d):
-                watches.append({"role_id": _role_id(role), "text": mermaid_text(text)})
+                shown = mermaid_text(text)
+                watches.append(
+                    {
+                        "role_id": _ident(role_ids[role]),
+                        "text": Escaped(shown),
+                        "form": _note_form(shown),
+                    }
+                )
     return (
         env()
         .get_template("fsa.mmd.j2")
         .render(
-            header=header(g),
-            title=json.dumps(title, ensure_ascii=False) if title else None,
-            direction=direction,
+            header=Escaped(escaping.printable(header(g, mermaid_text))),
+            # YAML front matter: a JSON string is a YAML double-quoted one, ASCII and one line
+            title=Escaped(json.dumps(title, ensure_ascii=True)) if title else None,
+            direction=_choice(direction, DIRECTIONS),
             blocks=blocks,
             crossing=crossing,
             watches=watches,
@@ -271,54 +406,56 @@ def to_mermaid(g: nx.DiGraph, style: Style, direction: str, title: str | None) -
 
 
 # --- TikZ ------------------------------------------------------------------------------------
-_TEX_SPECIAL = {
-    "\\": r"\textbackslash{}",
-    "&": r"\&",
-    "%": r"\%",
-    "$": r"\$",
-    "#": r"\#",
-    "_": r"\_",
-    "{": r"\{",
-    "}": r"\}",
-    "~": r"\textasciitilde{}",
-    "^": r"\textasciicircum{}",
+# pushpull's own operators (`pretty`, the detail rows' ×, the watch notes' →) in math mode, so
+# that any LaTeX sets them; all other text is `escaping.tikz_text`.
+_TEX_MATH = {
     "≥": r"$\geq$",
     "≤": r"$\leq$",
     "≠": r"$\neq$",
     "×": r"$\times$",
     "→": r"$\rightarrow$",
-    "<": r"\textless{}",
-    ">": r"\textgreater{}",
 }
+_TEX_MATH_SPLIT = re.compile("([" + "".join(_TEX_MATH) + "])")
 
 
-def tex(text: str) -> str:
-    """Text for LaTeX: specials escaped, operators in math mode."""
-    return "".join(_TEX_SPECIAL.get(ch, ch) for ch in text)
+def tex(text: str) -> Escaped:
+    """Text for LaTeX: each line `escaping.tikz_text`, with pushpull's operators in math mode
+    (lines stay apart, as the lines of a label are written)."""
+    return Escaped("\n".join(_tex_line(line) for line in str(text).split("\n")))
 
 
-def _num(x: float) -> str:
-    s = f"{x:.2f}".rstrip("0").rstrip(".")
-    return "0" if s == "-0" else s
+def _tex_line(text: str) -> Escaped:
+    """One line of text for LaTeX (a name's line breaks written as spaces)."""
+    parts = _TEX_MATH_SPLIT.split(" ".join(str(text).splitlines()))
+    return Escaped(
+        "".join(_TEX_MATH[p] if i % 2 else escaping.tikz_text(p) for i, p in enumerate(parts))
+    )
 
 
-def _font(size: float, weight: str = "normal", style: str = "normal") -> str:
+def _num(x: float) -> Escaped:
+    s = f"{float(x):.2f}".rstrip("0").rstrip(".")
+    return Escaped("0" if s == "-0" else s)
+
+
+def _font(size: float, weight: str = "normal", style: str = "normal") -> Escaped:
     f = f"\\fontsize{{{_num(size)}pt}}{{{_num(size * LINE_SPACING)}pt}}\\selectfont"
     if weight == "bold":
         f = "\\bfseries" + f
     if style == "italic":
         f = "\\itshape" + f
-    return f
+    return _code(f)
+
+
+_ALIGN = {"left": "west", "center": "center", "right": "east"}
 
 
 def _tex_label(lab: Label) -> dict:
-    anchor = {"left": "west", "center": "center", "right": "east"}[lab.align]
     return {
         "x": _num(lab.anchor_x()),
         "y": _num(lab.y),
-        "align": lab.align,
-        "anchor": anchor,
-        "text": "\\\\".join(tex(s) for s in lab.lines),
+        "align": _choice(lab.align, _ALIGN),
+        "anchor": _code(_ALIGN[lab.align]),
+        "text": Escaped("\\\\".join(_tex_line(s) for s in lab.lines)),
     }
 
 
@@ -332,9 +469,12 @@ def to_tikz(d: Drawing, g: nx.DiGraph, stem: str = "fsa") -> str:
         d.translate(x0, y0)
 
 
+_TIKZ_SHAPES = {"ellipse": "ellipse", "circle": "circle", "box": "rectangle, rounded corners=4pt"}
+
+
 def _tikz(d: Drawing, g: nx.DiGraph, stem: str, width: float, height: float) -> str:
     st = d.style
-    ids = {n: f"s{i}" for i, n in enumerate(d.nodes)}
+    ids = {n: _ident(escaping.mermaid_id(i)) for i, n in enumerate(d.nodes)}  # s0, s1, ...
     where = {}
     for e in d.edges:
         if e.kind == "initial":
@@ -342,12 +482,11 @@ def _tikz(d: Drawing, g: nx.DiGraph, stem: str, width: float, height: float) -> 
             n = d.nodes[e.target]
             dx, dy = tail[0] - n.x, tail[1] - n.y
             if abs(dx) >= abs(dy):
-                where[e.target] = "left" if dx < 0 else "right"
+                where[e.target] = _code("left" if dx < 0 else "right")
             else:
-                where[e.target] = "below" if dy < 0 else "above"
+                where[e.target] = _code("below" if dy < 0 else "above")
     nodes = []
     for n in d.nodes.values():
-        shape = {"ellipse": "ellipse", "circle": "circle", "box": "rectangle, rounded corners=4pt"}
         inset = DOUBLE_GAP / 2 if n.final else 0.0
         entry: dict[str, Any] = {
             "id": ids[n.id],
@@ -355,23 +494,22 @@ def _tikz(d: Drawing, g: nx.DiGraph, stem: str, width: float, height: float) -> 
             "y": _num(n.y),
             "w": _num(n.w - 2 * inset),
             "h": _num(n.h - 2 * inset),
-            "shape": shape[n.shape],
+            "shape": _code(_TIKZ_SHAPES[n.shape]),
             "initial": where.get(n.id),
             "final": n.final,
-            "text": "",
+            "text": Escaped(""),
             "texts": [],
             "rule": None,
         }
         if n.shape == "box":
             for it in node_text(n, st):
-                anchor = {"left": "west", "right": "east", "center": "center"}[it.ha]
                 entry["texts"].append(
                     {
                         "x": _num(n.x + it.dx),
                         "y": _num(n.y + it.dy),
-                        "anchor": anchor,
+                        "anchor": _code(_ALIGN[it.ha]),
                         "font": _font(it.size, it.weight, it.style),
-                        "text": tex(pretty(it.text)),
+                        "text": _tex_line(pretty(it.text)),
                     }
                 )
             rule = rule_offset(n, st)
@@ -379,10 +517,10 @@ def _tikz(d: Drawing, g: nx.DiGraph, stem: str, width: float, height: float) -> 
                 half = n.w / 2 - (DOUBLE_GAP if n.final else 0.0)
                 entry["rule"] = (_num(n.x - half), _num(n.x + half), _num(n.y + rule))
         else:
-            text = tex(n.title)
+            text = _tex_line(n.title)
             if n.subtitle:
                 sub = _font(st.label_size, style="italic")
-                text += f"\\\\{{{sub} {tex(n.subtitle)}}}"
+                text = Escaped(f"{text}\\\\{{{sub} {_tex_line(n.subtitle)}}}")
             entry["text"] = text
         nodes.append(entry)
     edges = []
@@ -398,7 +536,10 @@ def _tikz(d: Drawing, g: nx.DiGraph, stem: str, width: float, height: float) -> 
                 f".. ({_num(p[0])}, {_num(p[1])})"
             )
         edges.append(
-            {"style": "pp watch" if e.kind == "watch" else "pp edge", "path": " ".join(parts)}
+            {
+                "style": _code("pp watch" if e.kind == "watch" else "pp edge"),
+                "path": _code(" ".join(parts)),
+            }
         )
         if e.label is not None:
             labels.append(_tex_label(e.label))
@@ -410,7 +551,7 @@ def _tikz(d: Drawing, g: nx.DiGraph, stem: str, width: float, height: float) -> 
             "y1": _num(p.rect[3]),
             "x": _num(p.title.x),
             "y": _num(p.title.y),
-            "text": tex(p.title.lines[0]),
+            "text": _tex_line(p.title.lines[0]),
         }
         for p in d.panels
     ]
@@ -447,8 +588,8 @@ def _tikz(d: Drawing, g: nx.DiGraph, stem: str, width: float, height: float) -> 
         env()
         .get_template("fsa.tex.j2")
         .render(
-            header=header(g),
-            stem=stem,
+            header=_comment(header(g)),
+            input_file=_comment(f"{stem}.tex"),
             width=_num(width),
             height=_num(height),
             lw=_num(st.line_width),
@@ -458,13 +599,12 @@ def _tikz(d: Drawing, g: nx.DiGraph, stem: str, width: float, height: float) -> 
             label_skip=_num(st.label_size * LINE_SPACING),
             double=_num(DOUBLE_GAP - st.line_width),
             arrow=_num(ARROW),
-            colors=[(k, v.lstrip("#")) for k, v in colors],
+            colors=[(_ident(k), _hex(v)) for k, v in colors],
             nodes=nodes,
             edges=edges,
             labels=labels,
             panels=panels,
             frames=frames,
             title=title,
-            fmt_gain=fmt_gain,
         )
     )
