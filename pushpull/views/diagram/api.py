@@ -65,6 +65,7 @@ def diagram_bytes(
     options = options or Options()
     from pushpull.views.diagram import formats
 
+    check_text(g, options.title)
     style = options.style()
     direction = options.direction_for(g)
     if fmt == "dot":
@@ -78,6 +79,35 @@ def diagram_bytes(
     from pushpull.views.diagram.draw import render
 
     return render(d, fmt, options.dpi), d
+
+
+def check_text(g: nx.DiGraph, title: str | None = None) -> None:
+    """Refuse text no diagram can hold: a lone surrogate (no file or font can), a control
+    character (no XML file may), a bidirectional control (`escaping.text_problem`). The loaders
+    refuse these in files, with their line; this guards graphs made otherwise, and the title
+    given on the command line. Any other text is drawn as it is and escaped where written."""
+    from pushpull.errors import Problem, SpecError, UsageError
+    from pushpull.escaping import printable, text_problem
+
+    if title is not None and (why := text_problem(title)):
+        raise UsageError(f"the title '{printable(title)}' {why}")
+    for text in _texts([g.graph, *g.nodes, *g.nodes.values(), *g.edges.values()]):
+        if why := text_problem(text):
+            where = str(g.graph.get("file") or g.graph.get("name") or "")
+            raise SpecError([Problem(printable(where), 0, 0, f"'{printable(text)}' {why}")])
+
+
+def _texts(value: object):
+    """Every string in nested containers (keys included)."""
+    if isinstance(value, str):
+        yield value
+    elif isinstance(value, dict):
+        for k, v in value.items():
+            yield from _texts(k)
+            yield from _texts(v)
+    elif isinstance(value, (list, tuple, set, frozenset)):
+        for v in value:
+            yield from _texts(v)
 
 
 def write_diagram(

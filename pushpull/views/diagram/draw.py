@@ -35,6 +35,9 @@ RC: dict[RcKeyType, Any] = {
     "pdf.fonttype": 42,
     "ps.fonttype": 42,
     "path.simplify": False,
+    # names are text, never markup: not LaTeX (whatever a user's matplotlibrc says) and not
+    # mathtext (each text is drawn with parse_math=False)
+    "text.usetex": False,
 }
 METADATA = {
     "svg": {"Date": None, "Creator": "pushpull"},
@@ -163,6 +166,7 @@ def _draw(ax, d: Drawing) -> None:
                 fontstyle=it.style,
                 color=ink,
                 zorder=5,
+                parse_math=False,
             )
             ax.texts[-1].set_gid(f"state:{key}:text")
     if d.title is not None:
@@ -192,6 +196,7 @@ def _text(ax, lab: Label, color: str, weight: str = "normal") -> None:
             fontweight=weight,
             color=color,
             zorder=5,
+            parse_math=False,
         )
 
 
