@@ -26,6 +26,9 @@ from pushpull.spec.models import load_mission, load_scenario
 from pushpull.views.diagram import Options, diagram_bytes, mission_graph, team_graph
 from tests.hostile_names import HOSTILE_NAMES
 
+# fonts lack glyphs for some scripts of the corpus: matplotlib says so, and draws a box
+pytestmark = pytest.mark.filterwarnings("ignore:Glyph ")
+
 # Names aimed at the diagram formats, beyond the shared list.
 DIAGRAM_NAMES: list[str] = [
     # DOT: end the string, start an attribute or a statement, a comment, an HTML label
@@ -269,6 +272,14 @@ def _graph(root: str, index: int, kind: str) -> nx.DiGraph:
 def _one_line(name: str) -> str:
     """The name as a one-line label shows it (`mermaid_text`, `tikz_text` join lines)."""
     return " ".join(name.splitlines())
+
+
+def test_the_corpus_is_drawn_not_refused(root):
+    """A name the loader refuses is handled well, but the corpus is here to be drawn: if the
+    files above stop loading, these tests would prove nothing."""
+    loaded = [graphs(i, root) for i in range(len(CORPUS))]
+    assert sum(m is not None for m, _ in loaded) >= 0.9 * len(CORPUS)
+    assert sum(t is not None for _, t in loaded) >= 0.9 * len(CORPUS)
 
 
 # --- DOT ---------------------------------------------------------------------------------------
