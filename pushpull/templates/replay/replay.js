@@ -1,8 +1,14 @@
 // The pushpull replay page: draws one recorded run on a canvas and plays it back.
 // Everything it needs is in the page: the data block #replay-data and this script.
+//
+// Names (roles, states, regions, labels, the title) are data: they reach the page only as
+// text (textContent, text nodes, dataset) or canvas text, never as HTML, a selector or code;
+// objects keyed by them are read through `own` (a name may be "__proto__" or "constructor").
 "use strict";
 (function () {
   const data = JSON.parse(document.getElementById("replay-data").textContent);
+  const own = (obj, key) =>
+    obj && Object.prototype.hasOwnProperty.call(obj, key) ? obj[key] : undefined;
   const n = data.n_agents;
   const frames = data.steps.length;
   const [xmin, ymin, xmax, ymax] = data.world.bounds;
@@ -28,8 +34,8 @@
   const timeline = $("timeline");
   const tlTip = $("tltip");
   const vectors = data.vectors;
-  const fsaViews = {};
-  for (const el of document.querySelectorAll(".fsa-svg")) fsaViews[el.dataset.role] = el;
+  const fsaViews = new Map();
+  for (const el of document.querySelectorAll(".fsa-svg")) fsaViews.set(el.dataset.role, el);
 
   const PAD = 12;
   let scale = 1;
@@ -46,7 +52,7 @@
 
   const stateName = (k, i) => world.states[data.roles[i]][data.state[k * n + i]];
   const colorOf = (k, i) => data.colors[data.roles[i]][stateName(k, i)];
-  const markerOf = (i) => data.markers[data.roles[i]] || "o";
+  const markerOf = (i) => own(data.markers, data.roles[i]) || "o";
   const xAt = (k, i) => data.pos[(k * n + i) * 2] / 100;
   const yAt = (k, i) => data.pos[(k * n + i) * 2 + 1] / 100;
   const cx = (x) => PAD + (x - xmin) * scale;
@@ -97,8 +103,8 @@
 
   function termsAt(k, i) {
     const role = data.roles[i];
-    const asm = vectors.assemblages[role][stateName(k, i)];
-    return (vectors.terms[role] || {})[asm] || [];
+    const asm = own(own(vectors.assemblages, role), stateName(k, i));
+    return own(own(vectors.terms, role), asm) || [];
   }
 
   // The selected robot's terms at frame k: label, colour, x, y, magnitude and share of the
@@ -119,7 +125,7 @@
     const sy = vectors.total[i][2 * k + 1] / vectors.unit;
     const moved = k + 1 < frames ? Math.hypot(xAt(k + 1, i) - xAt(k, i), yAt(k + 1, i) - yAt(k, i)) : 0;
     return {
-      assemblage: vectors.assemblages[data.roles[i]][stateName(k, i)],
+      assemblage: own(own(vectors.assemblages, data.roles[i]), stateName(k, i)),
       terms: out,
       sum: { label: "sum", color: vectors.sum_color, x: sx, y: sy, magnitude: Math.hypot(sx, sy) },
       moved: data.steps[k + 1] === data.steps[k] + 1 ? moved : null,
@@ -330,14 +336,17 @@
     drawTimeline();
   }
 
+  // A state's or an edge's group in the role's diagram, by its id (not by a selector: a name
+  // may hold any character).
   function stateGroup(role, kind, name) {
-    const view = fsaViews[role];
-    return view ? view.querySelector('[id="fsa-' + role + "-" + kind + ":" + name + '"]') : null;
+    const view = fsaViews.get(role);
+    const el = view ? document.getElementById("fsa-" + role + "-" + kind + ":" + name) : null;
+    return el && view.contains(el) ? el : null;
   }
 
   function showFsa(role, now, since) {
-    for (const [r, el] of Object.entries(fsaViews)) el.hidden = r !== role;
-    const view = fsaViews[role];
+    for (const [r, el] of fsaViews) el.hidden = r !== role;
+    const view = fsaViews.get(role);
     fsaList.hidden = Boolean(view);
     if (view) {
       for (const el of view.querySelectorAll(".lit, .fired, .fired-head")) {
@@ -346,7 +355,7 @@
       for (const suffix of ["", ":inner"]) stateGroup(role, "state", now + suffix)?.classList.add("lit");
       // The transition that fired last: into this state at `since`, or the initial arrow.
       // (A robot can leave its initial state at step 0 itself: frame 0 shows the state after.)
-      const first = data.initial[role];
+      const first = own(data.initial, role);
       const before =
         since > 0 ? stateName(since - 1, selected) : first && first !== now ? first : null;
       const key = before === null ? "initial::" + now : "transition:" + before + ":" + now;
@@ -681,7 +690,7 @@
   timeline.addEventListener("mouseleave", () => {
     tlTip.hidden = true;
   });
-  for (const role of Object.keys(fsaViews)) {
+  for (const role of fsaViews.keys()) {
     for (const s of world.states[role]) {
       for (const suffix of ["", ":inner", ":text"]) {
         stateGroup(role, "state", s + suffix)?.addEventListener("click", () => enter(s));
@@ -720,7 +729,7 @@
     sw.style.height = "14px";
     const c = sw.getContext("2d");
     c.scale(2, 2);
-    shape(c, data.markers[role] || "o", 7, 7, 5);
+    shape(c, own(data.markers, role) || "o", 7, 7, 5);
     c.fillStyle = data.colors[role][s];
     c.fill();
     c.strokeStyle = "#000";
@@ -756,9 +765,10 @@
     arrows: () => arenaArrows.map((a) => ({ ...a })),
     // The lit state and marked transition of the selected robot's FSA (ids in its SVG).
     fsaLit: () => {
-      const view = selected >= 0 ? fsaViews[data.roles[selected]] : null;
+      const view = selected >= 0 ? fsaViews.get(data.roles[selected]) : null;
       if (!view) return null;
-      const strip = (el) => el.id.replace("fsa-" + data.roles[selected] + "-", "");
+      const prefix = "fsa-" + data.roles[selected] + "-";
+      const strip = (el) => el.id.slice(prefix.length);
       return {
         states: [...view.querySelectorAll(".lit")].map(strip),
         transitions: [...view.querySelectorAll(".fired")].map(strip),
