@@ -3,16 +3,38 @@
 The page is made from the jinja2 template in `pushpull/templates/replay/`; the run's data, the
 script and the styles are all inlined, so the file needs no server and loads nothing from the
 network. It can be mailed or attached as it is.
+
+Every name in the page (role, state, region, label, the scenario's title) is data, never markup
+or code, whatever text it holds:
+
+- the template writes text only through Jinja2's autoescape;
+- the run's data is one JSON block, `<script type="application/json">`, written by
+  `escaping.json_for_script` and read by the page's script with `JSON.parse`; the script puts
+  names into the page only as text (`textContent`, text nodes, `dataset`);
+- each FSA diagram is matplotlib's SVG read into a tree, kept to the elements and attributes
+  that draw (`SVG_ELEMENTS`, `SVG_ATTRIBUTES`: no script, no event handler, no link out of the
+  diagram; styles as presentation attributes) and written again with `escaping.html` for
+  every attribute value and text;
+- and a Content-Security-Policy in the page lets only its own script and style element, by
+  their SHA-256 hashes computed here, run or apply (no other script, no event handler, no
+  style attribute, no load from anywhere): an escaping slip would still run nothing.
 """
 
 from __future__ import annotations
 
+import base64
+import hashlib
 import re
+import xml.etree.ElementTree as ET
+from collections.abc import Iterable
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from pushpull.errors import Problem, SpecError, clip
+from pushpull.escaping import html, json_for_script, printable, text_problem
 from pushpull.outputs.trace import Trace, frame_steps
 from pushpull.outputs.vectors import SUM_COLOR, term_colors
 from pushpull.views.style import Style, default_style
@@ -100,27 +122,231 @@ def vector_data(trace: Trace, steps: list[int]) -> dict[str, Any] | None:
     }
 
 
-def fsa_svgs(trace: Trace, style: Style) -> dict[str, str]:
-    """Each role's mission drawn by the diagram module, in the robots' colours, as SVG text."""
+# --- the FSA diagrams, inline ---------------------------------------------------------------
+
+_SVG = "{http://www.w3.org/2000/svg}"
+_XLINK = "{http://www.w3.org/1999/xlink}"
+
+#: The SVG elements a diagram is drawn with; any other element matplotlib might write
+#: (metadata, and anything that could run, load or link: script, a, image, foreignObject) is
+#: left out with what it holds.
+SVG_ELEMENTS = frozenset(
+    {
+        "svg", "g", "defs", "clipPath", "path", "rect", "circle", "ellipse", "line",
+        "polyline", "polygon", "text", "tspan", "use",
+    }
+)  # fmt: skip
+#: The CSS properties matplotlib writes in `style` attributes that SVG also takes as
+#: attributes (presentation attributes): the page writes them so, and holds no style
+#: attribute, which its policy could allow only by the hash of each ('unsafe-hashes').
+PRESENTATION = frozenset(
+    {
+        "fill", "fill-opacity", "fill-rule", "stroke", "stroke-width", "stroke-linecap",
+        "stroke-linejoin", "stroke-miterlimit", "stroke-opacity", "stroke-dasharray",
+        "stroke-dashoffset", "opacity", "clip-path", "clip-rule", "font-family", "font-size",
+        "font-style", "font-variant", "font-weight", "font-stretch", "text-anchor",
+        "dominant-baseline", "visibility",
+    }
+)  # fmt: skip
+#: The attributes kept (as named here); event handlers and links out are not among them, and
+#: a `use` may only point into its own diagram (`#id`).
+SVG_ATTRIBUTES = {
+    **{
+        name: name
+        for name in (
+            "id", "d", "x", "y", "x1", "y1", "x2", "y2", "cx", "cy", "r", "rx", "ry", "dx", "dy",
+            "width", "height", "viewBox", "version", "transform", "points", *PRESENTATION,
+        )
+    },
+    _XLINK + "href": "xlink:href",
+    "href": "href",
+}  # fmt: skip
+_REFERENCE = re.compile(r"url\(#([^)]*)\)")
+_EVERY_ELEMENT = re.compile(r"\s*\*\s*\{([^{}]*)\}\s*")  # matplotlib's one rule: *{...}
+
+
+@dataclass
+class InlineSvg:
+    """One diagram for the page: its markup (built from a tree, every value escaped) and what
+    was left out of matplotlib's file (only its metadata, for the diagrams pushpull draws)."""
+
+    markup: str
+    left_out: set[str] = field(default_factory=set)
+
+
+def inline_svg(svg: bytes, role: str, index: int) -> InlineSvg:
+    """matplotlib's SVG file as markup for the page, for role number `index` called `role`.
+
+    Each id gets its diagram's prefix, so that one page holds every role's diagram: the ids the
+    page's script looks up (states and edges, `fsa-ROLE-state:NAME`) by the role's name, and the
+    ids the diagram itself refers to (clip paths, `url(#...)`) by the role's number. Styles
+    become presentation attributes: each element's `style` its own, and the file's one rule for
+    every element (`*{...}`) the root's, which every element inherits or sets itself.
+    """
+    root = ET.fromstring(_keep_whitespace(svg.decode("utf-8")))
+    out = InlineSvg("")
+    referred = {
+        m.group(1) for el in root.iter() for v in el.attrib.values() for m in _REFERENCE.finditer(v)
+    }
+    referred |= {
+        v[1:]
+        for el in root.iter()
+        for k, v in el.attrib.items()
+        if k in (_XLINK + "href", "href") and v.startswith("#")
+    }
+
+    def new_id(old: str) -> str:
+        return f"fsa{index}-{old}" if old in referred else f"fsa-{role}-{old}"
+
+    def value(name: str, v: str) -> str | None:
+        if name == "id":
+            return new_id(v)
+        if name in ("xlink:href", "href"):
+            return "#" + new_id(v[1:]) if v.startswith("#") else None
+        if "url(" in _REFERENCE.sub("", v).lower():  # a reference out of the diagram
+            return None
+        return _REFERENCE.sub(lambda m: f"url(#{new_id(m.group(1))})", v)
+
+    def declarations(css: str, what: str) -> dict[str, str]:
+        found = {}
+        for part in css.split(";"):
+            prop, colon, v = part.partition(":")
+            prop = prop.strip()
+            if not colon or prop not in PRESENTATION:
+                if part.strip():
+                    out.left_out.add(f"{what}:{prop}")
+                continue
+            found[prop] = v.strip()
+        return found
+
+    inherited: dict[str, str] = {}
+    for el in root.iter(_SVG + "style"):
+        rule = _EVERY_ELEMENT.fullmatch(el.text or "")
+        if rule is None:
+            out.left_out.add("style:" + (el.text or "").strip())
+        else:
+            inherited.update(declarations(rule.group(1), "style"))
+    parts: list[str] = []
+
+    def write(el: ET.Element, extra: dict[str, str]) -> None:
+        tag = el.tag[len(_SVG) :] if el.tag.startswith(_SVG) else None
+        if tag not in SVG_ELEMENTS:
+            if el.tag not in _EXPECTED_LEFT_OUT:
+                out.left_out.add(el.tag)
+        else:
+            given: dict[str, str] = {**extra}
+            styled: dict[str, str] = {}
+            for key, v in el.attrib.items():
+                if key == "style":  # a style outweighs the attributes
+                    styled.update(declarations(v, tag))
+                elif key in SVG_ATTRIBUTES:
+                    given[SVG_ATTRIBUTES[key]] = v
+                else:
+                    out.left_out.add(f"{tag}@{key}")
+            attrs: dict[str, str] = {}
+            for name, v in {**given, **styled}.items():
+                kept = value(name, v)
+                if kept is None:
+                    out.left_out.add(f"{tag}@{name}")
+                else:
+                    attrs[name] = kept
+            parts.append("<" + tag + "".join(f' {k}="{html(v)}"' for k, v in attrs.items()))
+            children = [c for c in el if isinstance(c.tag, str)]
+            if not children and not el.text:
+                parts.append("/>")
+            else:
+                parts.append(">" + html(el.text or ""))
+                for child in children:
+                    write(child, {})
+                parts.append(f"</{tag}>")
+        parts.append(html(el.tail or ""))
+
+    root.tail = None
+    write(root, inherited)
+    out.markup = "".join(parts)
+    return out
+
+
+#: What the diagram files hold that the page leaves out without a word: the file's metadata
+#: (its creator) and its style rule (written as the root's attributes).
+_EXPECTED_LEFT_OUT = frozenset({_SVG + "metadata", _SVG + "style"})
+
+
+def _keep_whitespace(svg: str) -> str:
+    """The file with tabs and line breaks inside its attribute values written as character
+    references, so that the XML parser keeps them (it reads them as spaces otherwise) and a
+    state whose name holds one still has its own id."""
+
+    def tag(m: re.Match[str]) -> str:
+        return _QUOTED.sub(lambda q: _WHITESPACE.sub(_reference, q.group(0)), m.group(0))
+
+    return re.sub(r"<[^>]*>", tag, svg)  # matplotlib writes every `>` in text as `&gt;`
+
+
+_QUOTED = re.compile(r""""[^"]*"|'[^']*'""")
+_WHITESPACE = re.compile(r"[\t\n\r]")
+
+
+def _reference(m: re.Match[str]) -> str:
+    return f"&#{ord(m.group(0))};"
+
+
+def inline_svgs(trace: Trace, style: Style) -> dict[str, InlineSvg]:
+    """Each role's mission drawn by the diagram module, in the robots' colours, for the page.
+
+    A role whose names cannot be drawn or cannot be in an SVG file (matplotlib refuses some
+    `$...$` as mathematics; XML has no U+FFFE or U+FFFF) has no diagram: the page lists its
+    states instead.
+    """
     from pushpull.views.diagram import Options, diagram_bytes
     from pushpull.views.diagram.graph import graph_from_data
 
     out = {}
-    for role, fsa in trace.world.get("fsa", {}).items():
+    for index, (role, fsa) in enumerate(trace.world.get("fsa", {}).items()):
         if role not in trace.role_states():
             continue
-        svg, _ = diagram_bytes(graph_from_data(fsa), "svg", Options(colors=True, look=style))
-        text = svg.decode("utf-8")
-        text = text[text.index("<svg") :]  # inline: no XML prologue or doctype
-        # HTML knows the SVG namespace; the metadata block only names the file's creator.
-        text = re.sub(r"<metadata>.*?</metadata>\s*", "", text, flags=re.S)
-        text = re.sub(r'\s+xmlns(:xlink)?="[^"]*"', "", text)
-        # One page holds every role's SVG: give each its own ids (states, edges, clip paths).
-        prefix = f"fsa-{role}-"
-        text = re.sub(r'\bid="', f'id="{prefix}', text)
-        text = text.replace("url(#", f"url(#{prefix}").replace('href="#', f'href="#{prefix}')
-        out[role] = text
+        try:
+            svg, _ = diagram_bytes(graph_from_data(fsa), "svg", Options(colors=True, look=style))
+            out[role] = inline_svg(svg, role, index)
+        except (ValueError, ET.ParseError):
+            continue
     return out
+
+
+def fsa_svgs(trace: Trace, style: Style) -> dict[str, str]:
+    """Each role's mission drawn by the diagram module, in the robots' colours, as SVG markup."""
+    return {role: svg.markup for role, svg in inline_svgs(trace, style).items()}
+
+
+# --- the page -----------------------------------------------------------------------------------
+
+
+def source_hash(text: str) -> str:
+    """A CSP source allowing the inline script or style whose text is `text`."""
+    digest = hashlib.sha256(text.encode("utf-8")).digest()
+    return "'sha256-" + base64.b64encode(digest).decode("ascii") + "'"
+
+
+def content_security_policy(scripts: Iterable[str], styles: Iterable[str]) -> str:
+    """The page's policy: nothing loads from anywhere (`default-src 'none'`); only the given
+    inline scripts and `<style>` elements run or apply, by their hashes (so no other script,
+    no event handler and no style attribute); images only as `data:` URLs; and HTML written
+    from strings (`innerHTML`) is refused by the browser as well (Trusted Types)."""
+
+    def sources(texts: Iterable[str]) -> list[str]:
+        return list(dict.fromkeys(source_hash(t) for t in texts)) or ["'none'"]
+
+    directives = {
+        "default-src": ["'none'"],
+        "script-src": sources(scripts),
+        "style-src": sources(styles),
+        "img-src": ["data:"],
+        "base-uri": ["'none'"],
+        "form-action": ["'none'"],
+        "require-trusted-types-for": ["'script'"],
+        "trusted-types": ["'none'"],
+    }
+    return "; ".join(f"{k} {' '.join(v)}" for k, v in directives.items())
 
 
 def render_replay(trace: Trace, every: int = 1, style: Style | None = None) -> str:
@@ -136,13 +362,62 @@ def render_replay(trace: Trace, every: int = 1, style: Style | None = None) -> s
     )
     template = env.get_template("replay.html.j2")
     style = style or default_style()
+    check_names(trace)
+    data = replay_data(trace, every, style)
+    try:
+        data_json = json_for_script(data)
+    except ValueError:  # NaN or infinity: JSON has no such number
+        raise SpecError(
+            [Problem(_WHERE, 0, 0, "the run's world holds a value that is not a finite number")]
+        ) from None
+    svgs = inline_svgs(trace, style)
+    script = _inline((TEMPLATES / "replay.js").read_text(encoding="utf-8"), "script")
+    css = _inline((TEMPLATES / "replay.css").read_text(encoding="utf-8"), "style")
+    csp = content_security_policy(scripts=[script], styles=[css])
     return template.render(
         title=trace.title or "pushpull replay",
-        data=replay_data(trace, every, style),
-        fsa={role: Markup(svg) for role, svg in fsa_svgs(trace, style).items()},
-        script=Markup((TEMPLATES / "replay.js").read_text(encoding="utf-8")),
-        css=Markup((TEMPLATES / "replay.css").read_text(encoding="utf-8")),
+        data=data,
+        data_json=Markup(data_json),
+        fsa={role: Markup(svg.markup) for role, svg in svgs.items()},
+        script=Markup(script),
+        css=Markup(css),
+        csp=csp,
     )
+
+
+_WHERE = "the run's trace"
+
+
+def check_names(trace: Trace) -> None:
+    """Every name of the trace is text a file may hold (`escaping.text_problem`): a trace read
+    from files pushpull did not write might hold a control character or a lone surrogate."""
+
+    def strings(x: Any) -> Iterable[str]:
+        if isinstance(x, str):
+            yield x
+        elif isinstance(x, dict):
+            for k, v in x.items():
+                yield from strings(k)
+                yield from strings(v)
+        elif isinstance(x, list | tuple):
+            for v in x:
+                yield from strings(v)
+
+    v = trace.vectors
+    terms = [(t.role, t.assemblage, t.label) for t in v.terms] if v is not None else []
+    every = [trace.title, trace.world, terms, v.assemblages if v is not None else {}]
+    for text in strings(every):
+        problem = text_problem(text)
+        if problem:
+            shown = printable(clip(text, 60))
+            raise SpecError([Problem(_WHERE, 0, 0, f"the name '{shown}' {problem}")])
+
+
+def _inline(text: str, element: str) -> str:
+    """The page's own script or styles, checked to be whole inside their element."""
+    if f"</{element}" in text.lower() or "<!--" in text:
+        raise RuntimeError(f"the replay page's {element} cannot be inlined as it is")
+    return text
 
 
 def write_replay(trace: Trace, out: str | Path, every: int = 1, style: Style | None = None) -> Path:
@@ -154,4 +429,14 @@ def write_replay(trace: Trace, out: str | Path, every: int = 1, style: Style | N
     return out
 
 
-__all__ = ["render_replay", "replay_data", "write_replay"]
+__all__ = [
+    "PRESENTATION",
+    "SVG_ATTRIBUTES",
+    "SVG_ELEMENTS",
+    "content_security_policy",
+    "inline_svg",
+    "render_replay",
+    "replay_data",
+    "source_hash",
+    "write_replay",
+]
