@@ -398,7 +398,7 @@ def ids(page: Page) -> set[str]:
 
 
 def names_ids(page: Page) -> set[str]:
-    """The ids of the diagram's states and edges (those the page's script looks up)."""
+    """The diagram's ids named after its role: all but the clip paths' (numbered)."""
     return {i for i in ids(page) if i.startswith("fsa-")}
 
 
@@ -417,7 +417,7 @@ def test_a_plain_page_passes_the_checks_too(plain_one):
     check_policy(page)
     check_svg(page)
     assert page.svg and page.svg_text
-    # nothing of the diagram is left out but the file's metadata
+    # nothing of the diagram is left out (but its metadata and its one style rule, expected)
     from pushpull.views.diagram import Options, diagram_bytes
     from pushpull.views.diagram.graph import graph_from_data
     from pushpull.views.replay import inline_svg
