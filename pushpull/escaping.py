@@ -55,7 +55,8 @@ def text_problem(text: str) -> str | None:
     """Why `text` cannot be a value of a user's file (a name, a label, any string), or None.
 
     Refused: control characters other than tab and newline (terminal escape sequences, NUL),
-    lone surrogates (not text: no file or font can hold them) and bidirectional controls.
+    lone surrogates (not text: no file or font can hold them), noncharacters (U+FFFE, ...) and
+    bidirectional controls.
     Other invisible characters are allowed and shown escaped (`printable`), and a name that
     differs from a known one only by them is said to (`confusable_skeleton`).
     """
@@ -70,6 +71,8 @@ def text_problem(text: str) -> str | None:
             what = "a lone surrogate (half of a UTF-16 pair, not a character)"
         elif ch in BIDI_CONTROLS:
             what = "a bidirectional control, which changes the order text is shown in"
+        elif 0xFDD0 <= code <= 0xFDEF or code & 0xFFFE == 0xFFFE:
+            what = "a noncharacter, which no XML or SVG file can hold"
         else:
             continue
         return f"holds {what} (U+{code:04X}); write names and labels as plain text"
@@ -128,7 +131,7 @@ def json_for_script(data: object) -> str:
 
 
 def dot_string(text: str) -> str:
-    """A Graphviz DOT double-quoted string (an ID or a label); newlines become centred breaks.
+    """A Graphviz DOT double-quoted string, for an ID; newlines become centred line breaks.
 
     Inside quotes DOT gives meaning only to `\\` and `"`; both are escaped, so no text can end
     the string and begin a statement or an attribute (URL=, href=, ...).
@@ -136,6 +139,12 @@ def dot_string(text: str) -> str:
     body = str(text).replace("\\", "\\\\").replace('"', '\\"')
     body = body.replace("\r\n", "\n").replace("\r", "\n").replace("\n", "\\n")
     return f'"{body}"'
+
+
+def dot_label(text: str) -> str:
+    """A `dot_string` for a label (or tooltip): Graphviz decodes HTML entities in labels, so
+    `&` is written as one and a name `&lt;` is shown as written."""
+    return dot_string(str(text).replace("&", "&amp;"))
 
 
 def mermaid_id(index: int, prefix: str = "s") -> str:
@@ -153,12 +162,16 @@ def mermaid_text(text: str) -> str:
         return f"#{ord(m.group(0))};"
 
     one_line = " ".join(str(text).splitlines())
-    return _MERMAID_SPECIAL.sub(entity, one_line)
+    escaped = _MERMAID_SPECIAL.sub(entity, one_line)
+    # Mermaid's lexer reads "direction TB" anywhere in a line as a statement.
+    return _MERMAID_DIRECTION.sub(lambda m: m.group(1) + "#32;", escaped)
 
 
 # Quotes, entity and comment starts, markup, and the punctuation Mermaid's grammar reads in
-# labels (`:` `;` `{` `}` `[` `]` `(` `)` `|` `%` `<` `>` `&` `#` `\``, `\\`).
-_MERMAID_SPECIAL = re.compile(r"[\"'#%&:;<>{}\[\]()|`\\]")
+# labels (`:` `;` `{` `}` `[` `]` `|` `%` `<` `>` `&` `#` `\``, `\\`); parentheses mean
+# nothing in a state diagram and stay as they are.
+_MERMAID_SPECIAL = re.compile(r"[\"'#%&:;<>{}\[\]|`\\]")
+_MERMAID_DIRECTION = re.compile(r"(direction)[ \t]", re.IGNORECASE)
 
 
 def tikz_text(text: str) -> str:
@@ -196,7 +209,7 @@ def markdown_text(text: str) -> str:
     escaped = _MARKDOWN_SPECIAL.sub(lambda m: "\\" + m.group(0), html(one_line))
     if escaped[:1] in ("#", "+", "-", "="):  # a heading, a list item, a setext underline
         return "\\" + escaped
-    number = re.match(r"\d+(?=[.)])", escaped)  # an ordered list item
+    number = re.match(r"\d{1,9}(?=[.)](?:[ \t]|$))", escaped)  # an ordered list item
     if number:
         return escaped[: number.end()] + "\\" + escaped[number.end() :]
     return escaped
@@ -209,8 +222,10 @@ _MARKDOWN_SPECIAL = re.compile(r"[\\`*_\[\]|~]")
 def csv_cell(value: object) -> object:
     """A value for a CSV cell that a spreadsheet shows as text: a string that a spreadsheet
     would evaluate as a formula (beginning with `=`, `+`, `-`, `@`, a tab or a carriage return)
-    gets a leading `'`, as OWASP advises; numbers are left as numbers."""
-    if isinstance(value, str) and value[:1] in ("=", "+", "-", "@", "\t", "\r"):
+    gets a leading `'`, as OWASP advises, and so does one that begins with `'` (so no two texts
+    share a cell: a reader compares a cell with `csv_cell` of the names it expects); numbers
+    are left as numbers."""
+    if isinstance(value, str) and value[:1] in ("=", "+", "-", "@", "\t", "\r", "'"):
         return "'" + value
     return value
 
@@ -243,6 +258,7 @@ __all__ = [
     "BIDI_CONTROLS",
     "confusable_skeleton",
     "csv_cell",
+    "dot_label",
     "dot_string",
     "html",
     "json_for_script",

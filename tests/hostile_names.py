@@ -56,6 +56,8 @@ HOSTILE_NAMES: list[str] = [
     # readers: look-alikes and invisible characters (allowed, shown escaped)
     "G\u03bf",  # Greek omicron
     "Go\u200b",  # zero-width space
+    "direction TB",  # a Mermaid statement inside a label
+    "&lt;not a tag&gt;",
     "\ufeffGo",
     "Ｇｏ",  # full-width
     "ünïcödé 中文 العربية",
@@ -74,4 +76,6 @@ REFUSED_NAMES: list[str] = [
     "\u2066isolate\u2069",
     "\ud800",  # lone surrogate
     "a\rb",
+    "\ufffe",  # a noncharacter: no XML or SVG can hold it
+    "x\U0010ffff",
 ]

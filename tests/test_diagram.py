@@ -739,9 +739,9 @@ def test_state_names_that_need_escaping(write, root, tmp_path):
     back.remove_node("__start")
     assert set(back.nodes) == set(g.nodes)
     mmd = diagram_bytes(g, "mmd", Options())[0].decode()
-    assert 'state "go_to #35;1 {x}" as go_to__1__x_' in mmd
-    assert 'state "say #quot;hi#quot;#59; 50% \\ #lt;ok#gt;" as ' in mmd
-    assert "s_end --> s_end : (2) in goal" in mmd  # 'end' is a Mermaid keyword
+    assert 'state "go_to #35;1 #123;x#125;" as s1' in mmd
+    assert 'state "say #34;hi#34;#59; 50#37; #92; #60;ok#62;" as s3' in mmd
+    assert "s2 --> s2 : (2) in goal" in mmd  # 'end' is a Mermaid keyword: not an id
     for line in mmd.splitlines():
         m = re.match(r"\s*(\S+) --> (\S+)", line)
         if m:
@@ -749,7 +749,7 @@ def test_state_names_that_need_escaping(write, root, tmp_path):
                 assert part == "[*]" or re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", part), line
     tex = diagram_bytes(g, "tex", Options())[0].decode()
     assert "{Wait \\& see" in tex and "go\\_to \\#1 \\{x\\}" in tex
-    assert 'say "hi"; 50\\% \\textbackslash{} \\textless{}ok\\textgreater{}' in tex
+    assert "say \\textquotedbl{}hi\\textquotedbl{}; 50\\% \\textbackslash{} \\textless{}ok\\textgreater{}" in tex
     assert _balanced(tex)
     assert _svg_texts(diagram_bytes(g, "svg", Options())[0]).count("end") == 1
 

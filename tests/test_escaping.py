@@ -38,10 +38,8 @@ def test_html_is_text_in_content_and_attributes(name):
     parser.feed(f"<p>{out}</p>")
     parser.close()
     assert (
-        (parser.tags == 1
-        and parser.text == name.replace("\r", "\n").replace("\x00", "\ufffd"))
-        or parser.text == name
-    )
+        parser.tags == 1 and parser.text == name.replace("\r", "\n").replace("\x00", "\ufffd")
+    ) or parser.text == name
     assert not set("<>\"'") & set(out)
 
 
@@ -74,12 +72,16 @@ def _dot_read(quoted: str) -> str:
 def test_dot_strings_read_back(name):
     expected = name.replace("\r\n", "\n").replace("\r", "\n")
     assert _dot_read(escaping.dot_string(name)) == expected
+    # Graphviz decodes entities in labels: a label's own `&` is one
+    assert _dot_read(escaping.dot_label(name)).replace("&amp;", "&") == expected
+    assert "&" not in _dot_read(escaping.dot_label(name)).replace("&amp;", "")
 
 
 @pytest.mark.parametrize("name", ALL)
 def test_mermaid_text_has_no_syntax(name):
     out = escaping.mermaid_text(name)
-    assert not re.search(r"[\"'%:;<>{}\[\]()|`\\\n\r]", re.sub(r"#\d+;", "", out)), out
+    assert not re.search(r"[\"'%:;<>{}\[\]|`\\\n\r]", re.sub(r"#\d+;", "", out)), out
+    assert not re.search(r"direction\s", out, re.IGNORECASE)
     decoded = re.sub(r"#(\d+);", lambda m: chr(int(m.group(1))), out)
     assert decoded == " ".join(name.splitlines())
 
@@ -157,3 +159,13 @@ def test_hostile_but_valid_names_are_allowed(name):
 def test_look_alikes_have_the_same_skeleton(name, known):
     assert name != known
     assert escaping.confusable_skeleton(name) == escaping.confusable_skeleton(known)
+
+
+def test_csv_cells_of_two_texts_differ():
+    assert escaping.csv_cell("=x") != escaping.csv_cell("'=x")
+    assert escaping.csv_cell("'") == "''"
+
+
+def test_markdown_numbers_are_not_list_markers_unless_they_are():
+    assert escaping.markdown_text("0.000") == "0.000"
+    assert escaping.markdown_text("1. go") == "1\\. go"

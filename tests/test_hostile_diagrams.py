@@ -513,7 +513,7 @@ def read_mermaid(text: str) -> tuple[str | None, list[str], list[str]]:
     assert not in_note
     for label in labels:
         bare = re.sub(r"#\d+;", "", label.replace("<br>", ""))
-        assert not set(bare) & set("\"'#%&:;<>{}[]()|`\\"), f"syntax in a label: {label!r}"
+        assert not set(bare) & set("\"'#%&:;<>{}[]|`\\"), f"syntax in a label: {label!r}"
     for i in ids:
         low = i.lower()
         assert low not in MERMAID_RESERVED and not low.startswith("default"), i
@@ -753,7 +753,8 @@ def test_cli_refuses_a_title_no_file_can_hold(tmp_path, capsys, title):
         out = tmp_path / f"fig.{ext}"
         assert main(["mission", "diagram", str(mission), "-o", str(out), "--title", title]) == 2
         err = capsys.readouterr().err
-        assert "the title" in err and "Traceback" not in err
+        # (a NUL byte is refused with every other argument's, before the command runs)
+        assert ("the title" in err or "NUL byte" in err) and "Traceback" not in err
         assert "\x1b" not in err and "\x00" not in err and "\u202e" not in err
         assert not out.exists()
 

@@ -24,6 +24,7 @@ RUN_TIME = (
     "pushpull.world",
     "pushpull.parameters",
     "pushpull.errors",
+    "pushpull.escaping",
     "pushpull.targets.interface",
 )
 #: Libraries the run-time layer must not import (load-time validation and file formats).

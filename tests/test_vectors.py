@@ -292,7 +292,7 @@ def test_a_run_folder_replays_with_its_vectors_and_its_fsas(tmp_path, capsys):
     assert 'id="fsa-mark-state:FollowShill"' in svgs["mark"]
     assert 'id="fsa-pusher-transition:Pause:PushToGoal"' in svgs["pusher"]
     text = html.read_text()
-    assert text.count("<svg") == 3 and '"vectors": {' in text
+    assert text.count("<svg") == 3 and '"vectors":{' in text
 
 
 def test_big_teams_record_no_vectors_unless_asked(tmp_path, capsys):

@@ -77,6 +77,7 @@ def env() -> Environment:
             finalize=_finalize,
         )
         _ENV.filters["q"] = dot_quote
+        _ENV.filters["ql"] = dot_quote_label
     return _ENV
 
 
@@ -154,6 +155,11 @@ def _watch_text(g: nx.DiGraph, u: str, v: str, data: dict) -> list[str]:
 def dot_quote(text: str) -> Escaped:
     """A DOT double-quoted string (an ID or a label; newlines become centred line breaks)."""
     return Escaped(escaping.dot_string(text))
+
+
+def dot_quote_label(text: str) -> Escaped:
+    """A DOT double-quoted label or tooltip (entities written as text)."""
+    return Escaped(escaping.dot_label(text))
 
 
 def node_lines(data: dict, style: Style) -> list[str]:
