@@ -77,5 +77,4 @@ REFUSED_NAMES: list[str] = [
     "\ud800",  # lone surrogate
     "a\rb",
     "\ufffe",  # a noncharacter: no XML or SVG can hold it
-    "x\U0010ffff",
 ]

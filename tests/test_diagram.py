@@ -749,7 +749,10 @@ def test_state_names_that_need_escaping(write, root, tmp_path):
                 assert part == "[*]" or re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", part), line
     tex = diagram_bytes(g, "tex", Options())[0].decode()
     assert "{Wait \\& see" in tex and "go\\_to \\#1 \\{x\\}" in tex
-    assert "say \\textquotedbl{}hi\\textquotedbl{}; 50\\% \\textbackslash{} \\textless{}ok\\textgreater{}" in tex
+    assert (
+        "say \\textquotedbl{}hi\\textquotedbl{}; 50\\% \\textbackslash{} \\textless{}ok\\textgreater{}"
+        in tex
+    )
     assert _balanced(tex)
     assert _svg_texts(diagram_bytes(g, "svg", Options())[0]).count("end") == 1
 

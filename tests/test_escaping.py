@@ -169,3 +169,9 @@ def test_csv_cells_of_two_texts_differ():
 def test_markdown_numbers_are_not_list_markers_unless_they_are():
     assert escaping.markdown_text("0.000") == "0.000"
     assert escaping.markdown_text("1. go") == "1\\. go"
+
+
+def test_noncharacters_are_refused_in_every_plane():
+    for ch in ("\ufdd0", "\ufffe", "\uffff", "\U0001fffe", "\U0010ffff"):
+        assert "noncharacter" in escaping.text_problem(f"a{ch}")
+    assert escaping.text_problem("\U0001f600") is None

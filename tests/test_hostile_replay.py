@@ -75,12 +75,11 @@ REPLAY_NAMES: list[str] = [
     "fsa-x-state:y",
     "url(#p0) expression(alert(1))",
     "a\nb\tc",
-    # names the diagram cannot draw (the page lists the role's states instead)
-    "\uffff",  # not a character XML may hold
-    "$\\foo$",  # mathematics matplotlib refuses
+    "$\\foo$",  # mathematics, to matplotlib: drawn as text
 ]
-#: Names with which a role has no diagram.
-NO_DIAGRAM = {"\uffff", "$\\foo$"}
+#: Names with which a role has no diagram (the page lists the role's states instead): none of
+#: the valid names (a noncharacter, which no SVG can hold, is refused with the file).
+NO_DIAGRAM: set[str] = set()
 NAMES = list(dict.fromkeys(HOSTILE_NAMES + REPLAY_NAMES))
 SVG_TAGS = {t.lower() for t in SVG_ELEMENTS}  # html.parser gives names in lower case
 SVG_ATTRS = {name.lower() for name in SVG_ATTRIBUTES.values()}

@@ -14,6 +14,7 @@ from pushpull.experiment import stats
 from pushpull.experiment.analysis import OBSTACLES, TEAMS_WITH_SHILLS, Analysis, Run
 from pushpull.experiment.published import Published
 from pushpull.outputs.files import write_atomic
+from pushpull.views.style import plain_text
 
 TEAMS = (*TEAMS_WITH_SHILLS, "1P")
 FORMATS = ("png", "svg")
@@ -42,6 +43,7 @@ def _save(fig: Figure, folder: Path, stem: str) -> list[Path]:
     return out
 
 
+@plain_text
 def proportion_figure(a: Analysis, pub: Published, marks: int, folder: Path) -> list[Path]:
     """Figures 5 (4 marks) and 6 (12 marks): mean proportion moved per condition."""
     fig = Figure(figsize=(8, 4.2))
@@ -72,6 +74,7 @@ def proportion_figure(a: Analysis, pub: Published, marks: int, folder: Path) -> 
     return _save(fig, folder, f"proportion_{marks}_marks")
 
 
+@plain_text
 def steps_figure(a: Analysis, obstacle: str, folder: Path) -> list[Path]:
     """Figures 7 (no object) and 8 (small object): steps to move all 4 marks, 1 vs 2 shills."""
     comp = next((s for s in a.steps if s.obstacle == obstacle), None)
@@ -99,6 +102,7 @@ def steps_figure(a: Analysis, obstacle: str, folder: Path) -> list[Path]:
     return _save(fig, folder, stem)
 
 
+@plain_text
 def conditions_figure(run: Run, folder: Path) -> list[Path]:
     """Mean proportion moved in every condition of the run (any experiment)."""
     by: dict[int, list[float]] = {}

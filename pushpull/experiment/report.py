@@ -525,10 +525,9 @@ def sweep_figures(run: Run, folder: Path) -> list[Path]:
     Left, the mean proportion in the goal (± sd); right, the mean steps to all in the goal over
     the trials where all arrived (± sd). One line per combination of the other factors' levels.
     """
-    import matplotlib as mpl
+    from pushpull.views.style import plain_text
 
-    with mpl.rc_context({"text.parse_math": False}):  # labels are text, never mathtext
-        return _sweep_figures(run, folder)
+    return plain_text(_sweep_figures)(run, folder)  # labels are text, never mathtext
 
 
 def _sweep_figures(run: Run, folder: Path) -> list[Path]:

@@ -27,7 +27,7 @@ def trace_csv(team: Team, result: RunResult, trial: int = 0) -> bytes:
     """
     assert result.trace_pos is not None and result.trace_state is not None
     roles = [csv_cell(r.name) for r in team.roles for _ in range(r.agents.stop - r.agents.start)]
-    names = [""] * len(team.state_names)  # by global state id (a role's own, not "role.state")
+    names: list[object] = [""] * len(team.state_names)  # by global state id (a role's own, not "role.state")
     for r in team.roles:
         for k, state in enumerate(r.state_names):
             names[r.first_state + k] = csv_cell(state)
@@ -45,12 +45,11 @@ def trajectories_png(team: Team, result: RunResult, trial: int = 0) -> bytes:
     """A plot of every agent's path over the arena, with regions and obstacles, in the colours
     of every other view (pushpull.views.style).
 
-    Names (the title's scenario, the legend's roles and states) are drawn as text: matplotlib's
-    mathtext is off, so a name between two `$` is neither parsed nor typeset."""
-    import matplotlib as mpl
+    Names (the title's scenario, the legend's roles and states) are drawn as text
+    (`views.style.plain_text`)."""
+    from pushpull.views.style import plain_text
 
-    with mpl.rc_context({"text.parse_math": False}):
-        return _trajectories_png(team, result, trial)
+    return plain_text(_trajectories_png)(team, result, trial)
 
 
 def _trajectories_png(team: Team, result: RunResult, trial: int) -> bytes:

@@ -20,7 +20,7 @@ from pushpull.errors import Problem, SpecError
 from pushpull.outputs.files import format_from_suffix
 from pushpull.outputs.progress import Progress
 from pushpull.outputs.trace import Trace, frame_steps
-from pushpull.views.style import Style, default_style
+from pushpull.views.style import Style, default_style, plain_text
 from pushpull.views.traceplot import (
     ARENA_COLOR,
     draw_arena,
@@ -100,6 +100,7 @@ def _ffmpeg(path: str) -> str:
 class Animator:
     """A figure of the arena whose robots can be put at any step and read back as an image."""
 
+    @plain_text
     def __init__(
         self,
         trace: Trace,

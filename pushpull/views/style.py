@@ -12,9 +12,11 @@ without a colour get one of their own from `FALLBACK_COLORS`.
 from __future__ import annotations
 
 import colorsys
+import functools
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from pushpull.errors import Problem, SpecError, did_you_mean
 from pushpull.spec.yamlio import Located, load_document
@@ -46,6 +48,25 @@ FALLBACK_COLORS = (
     "#3182bd",
     "#e6550d",
 )
+
+
+_Draw = TypeVar("_Draw", bound=Callable[..., Any])
+
+
+def plain_text(draw: _Draw) -> _Draw:
+    """Run a figure-drawing function with matplotlib's mathtext and TeX off, so that every name
+    it draws (text from users' files) is drawn as the text it is: `$x^$` is not parsed, and a
+    user's matplotlibrc cannot turn names into LaTeX. Each text keeps the setting it was made
+    with, so a figure returned and saved later draws the same."""
+
+    @functools.wraps(draw)
+    def plain(*args: Any, **kwargs: Any) -> Any:
+        import matplotlib as mpl
+
+        with mpl.rc_context({"text.parse_math": False, "text.usetex": False}):
+            return draw(*args, **kwargs)
+
+    return plain  # type: ignore[return-value]
 
 
 def to_hex(color: str) -> str:

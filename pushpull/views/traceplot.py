@@ -11,7 +11,7 @@ import numpy as np
 
 from pushpull.outputs.files import format_from_suffix, write_atomic
 from pushpull.outputs.trace import Trace
-from pushpull.views.style import Style, default_style
+from pushpull.views.style import Style, default_style, plain_text
 
 FIGURE_FORMATS = ("png", "svg", "pdf")
 ARENA_COLOR = "#fbfbf8"
@@ -130,6 +130,7 @@ def draw_paths(ax, trace: Trace, style: Style, colors: np.ndarray | None = None)
         )
 
 
+@plain_text
 def plot_trace(trace: Trace, style: Style | None = None):
     """A figure: paths over the arena coloured by FSA state, and each robot's state over time."""
     from matplotlib.figure import Figure

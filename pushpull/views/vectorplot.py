@@ -17,7 +17,7 @@ from pushpull.errors import Problem, SpecError
 from pushpull.outputs.files import write_atomic
 from pushpull.outputs.trace import Trace
 from pushpull.outputs.vectors import SUM_COLOR, term_colors
-from pushpull.views.style import Style, default_style
+from pushpull.views.style import Style, default_style, plain_text
 from pushpull.views.traceplot import check_figure_path, state_runs
 
 VIEW_M = 12.0  # half the side of a snapshot's square, in metres
@@ -77,6 +77,7 @@ def choose_steps(trace: Trace, robot: int, k: int = 4) -> list[int]:
     return sorted(chosen)[:k]
 
 
+@plain_text
 def plot_vectors(
     trace: Trace, robot: int, steps: list[int] | None = None, style: Style | None = None
 ):
