@@ -79,6 +79,15 @@ def text_problem(text: str) -> str | None:
     return None
 
 
+def terminal_text(text: str) -> str:
+    """`printable`, keeping the line breaks, carriage returns and tabs of text written to a
+    terminal (pushpull's own output is laid out with them; names cannot hold them but tab)."""
+    text = str(text)
+    if not any(_unsafe(ch) and ch not in "\r\t" for ch in text):
+        return text
+    return "".join(repr(ch)[1:-1] if _unsafe(ch) and ch not in "\r\t" else ch for ch in text)
+
+
 def confusable_skeleton(text: str) -> str:
     """A form of `text` in which names a reader cannot tell apart are equal: compatibility
     forms folded (NFKC), invisible characters dropped, case folded, and the letters of other
@@ -268,6 +277,7 @@ __all__ = [
     "printable",
     "python_literal",
     "shell_word",
+    "terminal_text",
     "text_problem",
     "tikz_text",
 ]

@@ -502,7 +502,14 @@ def _nul_argument(argv: list[str]) -> SpecError | None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
+    """The `pushpull` command; what it prints is safe for a terminal (`cli.terminal`)."""
+    from pushpull.cli.terminal import safe_streams
+
+    with safe_streams():
+        return _main(sys.argv[1:] if argv is None else list(argv))
+
+
+def _main(argv: list[str]) -> int:
     nul = _nul_argument(argv)
     if nul is not None:
         return print_error(nul)

@@ -27,7 +27,9 @@ def trace_csv(team: Team, result: RunResult, trial: int = 0) -> bytes:
     """
     assert result.trace_pos is not None and result.trace_state is not None
     roles = [csv_cell(r.name) for r in team.roles for _ in range(r.agents.stop - r.agents.start)]
-    names: list[object] = [""] * len(team.state_names)  # by global state id (a role's own, not "role.state")
+    names: list[object] = [""] * len(
+        team.state_names
+    )  # by global state id (a role's own, not "role.state")
     for r in team.roles:
         for k, state in enumerate(r.state_names):
             names[r.first_state + k] = csv_cell(state)
