@@ -6,6 +6,17 @@ and how many). Each trial draws from its own random streams, keyed by its condit
 its index within the condition, and sees its own condition's obstacles, so a trial's row does
 not depend on the batch it ran in, on the number of workers, or on whether the run was
 interrupted and continued.
+
+Interruptions (Ctrl-C, SIGTERM): the run's own process decides what they do, and no process it
+starts prints anything. The fork server is started with SIGINT blocked, a mask that it and every
+worker it forks inherit, so a Ctrl-C (which a terminal sends to the whole process group) reaches
+only this process; workers end by the SIGTERM this process sends them (`_stop`), or by one sent
+to the whole group, either way without a traceback. The steps that must not be cut in two run
+with SIGINT and SIGTERM held (`held`): starting the workers (a worker forked but not yet known to
+the pool would outlive the run, and fail with a traceback once the semaphores it inherits are
+removed), stopping them, opening the results folder and appending rows. A signal that comes
+during such a step is acted on as soon as it ends, so an interrupted run leaves complete rows only
+and running it again finishes it with the same trials.csv as an uninterrupted run.
 """
 
 from __future__ import annotations
@@ -17,13 +28,16 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
 from typing import Any, TextIO
 
 from pushpull import DISTRIBUTION
+from pushpull.errors import PushpullError
 from pushpull.experiment.batching import Batch, batch_key, plan_batches
 from pushpull.experiment.overrides import fingerprint
 from pushpull.experiment.spec import (
@@ -108,6 +122,75 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
+class WorkerLost(PushpullError):
+    """A worker process ended in the middle of the run, not by an interruption (killed, say)."""
+
+    exit_code = 1
+
+
+# --- interruptions ----------------------------------------------------------------------------
+#: The signals that end a run (the CLI makes SIGTERM raise KeyboardInterrupt, as Ctrl-C does).
+STOPS = (signal.SIGINT, signal.SIGTERM)
+
+
+@contextlib.contextmanager
+def held() -> Iterator[None]:
+    """Within it SIGINT and SIGTERM wait: the first that came is acted on when the block ends.
+
+    Acted on as its handler says (the CLI's raise KeyboardInterrupt; SIG_DFL: SIGINT raises
+    KeyboardInterrupt, SIGTERM ends the process; SIG_IGN: nothing), after the handlers are put
+    back, and also when the block ends with an exception. Blocks nest. Outside the main thread
+    (where Python runs signal handlers) it holds nothing.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+
+    def hold(signum, frame) -> None:
+        caught.append(signum)
+
+    previous: dict[int, Any] = {}
+    try:
+        for sig in STOPS:
+            previous[sig] = signal.signal(sig, hold)
+        yield
+    finally:
+        with _blocked(STOPS):  # all put back before another signal is acted on
+            for number, handler in previous.items():
+                # None: a handler not set from Python, which cannot be put back; the default
+                # is the nearest there is.
+                signal.signal(number, signal.SIG_DFL if handler is None else handler)
+        if caught:
+            _act_on(caught[0], previous.get(caught[0]))
+
+
+def _act_on(signum: int, handler) -> None:
+    """Do what `handler` (as signal.signal returned it) would have done on `signum`."""
+    if callable(handler):
+        handler(signum, None)
+    elif handler == signal.SIG_IGN:
+        return
+    elif signum == signal.SIGINT:
+        raise KeyboardInterrupt
+    else:  # the default action of SIGTERM: the handler is back, so the process ends
+        os.kill(os.getpid(), signum)
+
+
+@contextlib.contextmanager
+def _blocked(signals) -> Iterator[None]:
+    """Within it `signals` stay pending (each is delivered at the end); processes started here
+    inherit the mask and never see them. Nothing where there are no signal masks."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    before = signal.pthread_sigmask(signal.SIG_BLOCK, signals)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, before)
+
+
 # --- worker processes -------------------------------------------------------------------------
 _WORKER: dict[str, Experiment] = {}
 
@@ -146,14 +229,27 @@ def _task(parts: list[tuple[int, list[int]]], seeds: list[int], steps: int | Non
     return run_batch(_WORKER["experiment"], parts, seeds, steps)
 
 
-def _stop(pool: ProcessPoolExecutor) -> None:
-    """Cancel what has not started and end the workers now (their unfinished rows are lost)."""
-    procs = list((getattr(pool, "_processes", None) or {}).values())
+def _processes(pool: ProcessPoolExecutor) -> list:
+    """The pool's worker processes (multiprocessing.Process), as far as it has started them."""
+    return list((getattr(pool, "_processes", None) or {}).values())
+
+
+def _stop(pool: ProcessPoolExecutor, procs: list) -> None:
+    """Cancel what has not started and end the workers now (their unfinished rows are lost).
+
+    `procs`: every worker the pool started (it forgets those it found dead). Run it held: a
+    second Ctrl-C must not leave a worker running.
+    """
+    procs = list({id(p): p for p in [*procs, *_processes(pool)]}.values())
     pool.shutdown(wait=False, cancel_futures=True)
     for p in procs:
-        p.terminate()
+        if p.exitcode is None:
+            p.terminate()
     for p in procs:
         p.join(timeout=5)
+        if p.exitcode is None:  # it did not end on SIGTERM
+            p.kill()
+            p.join(timeout=5)
 
 
 def _context() -> mp.context.BaseContext:
@@ -165,13 +261,23 @@ def _context() -> mp.context.BaseContext:
     return mp.get_context("spawn")
 
 
-def warm_up() -> None:
-    """Start the fork server now, so that it imports while this process checks conditions."""
+def _start_fork_server() -> None:
+    """Start the fork server (if it is not running) with SIGINT blocked, a mask it and every
+    worker it forks keep: Ctrl-C reaches only this process, which stops the workers itself."""
     if "forkserver" in mp.get_all_start_methods():
-        from multiprocessing import forkserver
+        from multiprocessing import forkserver, resource_tracker
 
         _context()
-        forkserver.ensure_running()
+        with held():  # a SIGTERM does not leave either half started
+            # First: starting it unblocks SIGINT and SIGTERM (it blocks them while it starts).
+            resource_tracker.ensure_running()
+            with _blocked({signal.SIGINT}):
+                forkserver.ensure_running()
+
+
+def warm_up() -> None:
+    """Start the fork server now, so that it imports while this process checks conditions."""
+    _start_fork_server()
 
 
 def run(
@@ -197,7 +303,8 @@ def run(
 
         client = cluster.connect(scheduler)
     try:
-        store = TrialStore.open(Path(out), plan.manifest)
+        with held():  # whole: a folder with its manifest and header, or none
+            store = TrialStore.open(Path(out), plan.manifest)
     except BaseException:
         if client is not None:
             client.close()
@@ -246,7 +353,8 @@ def _run(plan, store, client, workers, quiet, stream, scheduler, t0, c0) -> Outc
     ):
 
         def save(rows: list[dict[str, Any]], index: int, seconds: float) -> None:
-            store.append(rows)
+            with held():  # whole rows only
+                store.append(rows)
             cpu[index] = cpu.get(index, 0.0) + seconds
             bar.update(len(rows))
 
@@ -324,20 +432,59 @@ def _one(plan: Plan, batch: Batch) -> list[tuple[int, list[dict[str, Any]], floa
 
 
 def _parallel(plan: Plan, batches: list[Batch], workers: int, save) -> None:
-    pool = ProcessPoolExecutor(
-        max_workers=workers,
-        mp_context=_context(),
-        initializer=_init_worker,
-        initargs=(str(plan.experiment.file), os.getpid()),
-    )
+    _start_fork_server()
+    procs: list = []
+    # Held: every worker is known to the pool (and in `procs`) before an interrupt can act.
+    with held():
+        pool = ProcessPoolExecutor(
+            max_workers=workers,
+            mp_context=_context(),
+            initializer=_init_worker,
+            initargs=(str(plan.experiment.file), os.getpid()),
+        )
+        try:
+            pending = {pool.submit(_task, b.parts, plan.seeds, plan.steps) for b in batches}
+        except BaseException:
+            _stop(pool, _processes(pool))
+            raise
+        procs = _processes(pool)
     try:
-        pending = {pool.submit(_task, b.parts, plan.seeds, plan.steps) for b in batches}
         while pending:
             finished, pending = wait(pending, return_when=FIRST_COMPLETED)
             for fut in finished:
                 for index, rows, seconds in fut.result():
                     save(rows, index, seconds)
+        pool.shutdown(wait=True)
+    except BrokenProcessPool:
+        with held():
+            _stop(pool, procs)
+        raise _lost(procs) from None
     except BaseException:
-        _stop(pool)
+        with held():
+            _stop(pool, procs)
         raise
-    pool.shutdown(wait=True)
+
+
+def _lost(procs: list) -> BaseException:
+    """What a worker's unexpected end means: KeyboardInterrupt if a SIGINT or SIGTERM ended it
+    (one sent to the whole process group, as systemd or a batch system does, reaches the workers
+    before this process acts on it); WorkerLost otherwise."""
+    codes = sorted({p.exitcode for p in procs if p.exitcode not in (None, 0)})
+    if any(-code in STOPS for code in codes):
+        return KeyboardInterrupt()
+    how = ", ".join(_exit_words(c) for c in codes) or "no exit status"
+    return WorkerLost(
+        f"a worker process ended in the middle of the run ({how}); the trials that finished "
+        "are saved: run the same command again to run the rest (with fewer --workers if it ran "
+        "out of memory)"
+    )
+
+
+def _exit_words(code: int) -> str:
+    if code < 0:
+        try:
+            name = signal.Signals(-code).name
+        except ValueError:
+            name = f"signal {-code}"
+        return f"killed by {name}" + (" (perhaps for lack of memory)" if name == "SIGKILL" else "")
+    return f"exit status {code}"
