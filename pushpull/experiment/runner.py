@@ -466,11 +466,12 @@ def _parallel(plan: Plan, batches: list[Batch], workers: int, save) -> None:
 
 
 def _lost(procs: list) -> BaseException:
-    """What a worker's unexpected end means: KeyboardInterrupt if a SIGINT or SIGTERM ended it
-    (one sent to the whole process group, as systemd or a batch system does, reaches the workers
-    before this process acts on it); WorkerLost otherwise."""
+    """What workers' unexpected end means: KeyboardInterrupt if SIGINT or SIGTERM ended every
+    one that failed (one sent to the whole process group, as systemd or a batch system does,
+    reaches the workers before this process acts on it); WorkerLost otherwise (the pool ends
+    the others with SIGTERM when one dies)."""
     codes = sorted({p.exitcode for p in procs if p.exitcode not in (None, 0)})
-    if any(-code in STOPS for code in codes):
+    if codes and all(-code in STOPS for code in codes):
         return KeyboardInterrupt()
     how = ", ".join(_exit_words(c) for c in codes) or "no exit status"
     return WorkerLost(
