@@ -435,3 +435,13 @@ def test_a_signal_stops_the_live_view_within_2_s(case, signum):
     assert "Traceback" not in err and "interrupted" in err, err
     if case == "reading":
         assert code == 1001  # closed cleanly: going away
+
+
+def test_without_websockets_the_option_says_how_to_install_it(monkeypatch):
+    from pushpull.outputs.live import FoxgloveMissing
+
+    monkeypatch.setitem(sys.modules, "websockets.asyncio.server", None)  # the import now fails
+    with pytest.raises(FoxgloveMissing) as info:
+        LiveView(_Scene(), port=0)
+    assert "pip install 'pushpull-robotics[foxglove]'" in str(info.value)
+    assert info.value.exit_code == 2

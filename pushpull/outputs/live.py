@@ -88,14 +88,15 @@ class FoxgloveMissing(LiveViewError):
 
 
 def _websockets():
+    import importlib
+
     try:
-        from websockets.asyncio import server
+        return importlib.import_module("websockets.asyncio.server")
     except ImportError as exc:
         raise FoxgloveMissing(
             f"--foxglove needs the websockets library, which cannot be imported ({exc}); "
             f"install it with: {INSTALL}"
         ) from None
-    return server
 
 
 def check_origin(text: str) -> str:
