@@ -50,7 +50,7 @@ async def _watch(port: int) -> tuple[list[dict], dict[str, list[tuple[int, dict]
 
 
 def test_the_live_view_advertises_and_sends_every_step():
-    pytest.importorskip("foxglove")
+    pytest.importorskip("websockets")
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(
         [
@@ -101,14 +101,14 @@ def test_the_live_view_advertises_and_sends_every_step():
 
 
 def test_without_the_sdk_the_option_says_how_to_install_it(monkeypatch, capsys):
-    monkeypatch.setitem(sys.modules, "foxglove", None)  # import foxglove now fails
+    monkeypatch.setitem(sys.modules, "websockets.asyncio.server", None)  # the import now fails
     assert main(["mission", "run", MARK, "--steps", "3", "--foxglove", "--quiet"]) == 2
     err = capsys.readouterr().err
     assert "pip install 'pushpull-robotics[foxglove]'" in err and "Traceback" not in err
 
 
 def test_a_busy_port_is_a_clear_error(capsys):
-    pytest.importorskip("foxglove")
+    pytest.importorskip("websockets")
     import socket
 
     with socket.socket() as s:

@@ -379,6 +379,14 @@ def _mission_command(mission: argparse.ArgumentParser) -> None:
         metavar="STEPS",
         help="steps a second the live view sends at most (default 30; 0: as fast as they run)",
     )
+    run.add_argument(
+        "--foxglove-origin",
+        action="append",
+        metavar="ORIGIN",
+        help="also let web pages of ORIGIN (scheme://host[:port], or null) connect to the live "
+        "view; pages on this machine, https://app.foxglove.dev and file:// always may "
+        "(repeatable)",
+    )
     _watch_options(run)
     run.set_defaults(func=cmd_run)
     _validate_parser(msub, "mission", "check mission files and the assemblages they use")
