@@ -16,6 +16,7 @@ from typing import Any
 
 import jinja2
 
+from pushpull import escaping
 from pushpull.behaviors import Behavior
 from pushpull.errors import Problem, SpecError, UsageError
 from pushpull.outputs.files import write_atomic
@@ -180,9 +181,9 @@ def _check_params(scenario: Scenario, team: Team) -> None:
             ) from None
 
 
-def _literal(value: Any) -> str:
+def _literal(value: Any) -> _Code:
     """A Python string literal holding `value` as JSON (the script json.loads it)."""
-    return repr(json.dumps(value, sort_keys=False))
+    return _Code(escaping.python_literal(json.dumps(value, sort_keys=False)))
 
 
 def render(
@@ -229,44 +230,85 @@ def render(
     check_start(scenario, team.world, poses, limits, SAFETY_RADIUS, startup_spacing())
     carried = _carried(scenario, team)
     _check_params(scenario, team)
-    env = jinja2.Environment(
-        loader=jinja2.FileSystemLoader(str(TEMPLATES)),
-        undefined=jinja2.StrictUndefined,
-        keep_trailing_newline=True,
-    )
     team_line = ", ".join(f"{r.agents.stop - r.agents.start} {r.name}" for r in team.roles)
-    context = {
-        "name": spec.name,
-        "description": spec.description,
-        "scenario_file": str(scenario.file),
+    numbers = {
         "seed": seed,
         "steps": steps,
         "n_agents": team.world.n_agents,
-        "team_line": team_line,
         "seconds": math.ceil(steps * limits.time_step),
+        "n_marks": team.measure_agents.stop - team.measure_agents.start,
+    }
+    code = {  # main.py: Python literals only
+        **numbers,
         "program": _literal(program_data(team)),
         "world": _literal(world_info(team)),
         "scenario": _literal(spec.name),
+        "about": _literal(
+            {
+                "name": spec.name,
+                "description": spec.description,
+                "file": str(scenario.file),
+                "team": team_line,
+            }
+        ),
         "measure": _literal({"role": spec.measure.role, "region": spec.measure.region}),
-        "modules": "{\n"
-        + "".join(f"    {m.name!r}: ({m.package!r}, {m.source!r}),\n" for m in carried)
-        + "}",
-        "data_file": RUN_FILE,  # what the exported script writes: declare it as a data file
-        "data_file_literal": repr(RUN_FILE),
-        "run_format": RUN_FORMAT,
-        "startup_spacing": f"{startup_spacing():.2f}",
-        "n_marks": team.measure_agents.stop - team.measure_agents.start,
+        "modules": _Code(
+            "{\n"
+            + "".join(f"    {m.name!r}: ({m.package!r}, {m.source!r}),\n" for m in carried)
+            + "}"
+        ),
+        "data_file_literal": _Code(escaping.python_literal(RUN_FILE)),
+        "run_format": _Code(escaping.python_literal(RUN_FORMAT)),
         "poses": _literal(poses.tolist()),  # JSON keeps every bit of each float
         "startup_seed": startup_seed(seed),
         "safety_radius": SAFETY_RADIUS,
         "barrier_gain": BARRIER_GAIN,
         "wheel_margin": WHEEL_MARGIN,
     }
-    main, readme = EXPORT_FILES
-    return {
-        main: env.get_template("main.py.j2").render(**context),
-        readme: env.get_template("README.md.j2").render(**context),
+    text = {  # README.md: Markdown, and shell words in its command lines
+        **numbers,
+        "name": _Text(escaping.markdown_text(spec.name)),
+        "scenario_file": _Text(escaping.markdown_text(str(scenario.file))),
+        "scenario_word": _Text(escaping.shell_word(escaping.printable(str(scenario.file)))),
+        "team_line": _Text(escaping.markdown_text(team_line)),
+        "data_file": _Text(RUN_FILE),  # pushpull's own name (in code spans)
+        "startup_spacing": _Text(f"{startup_spacing():.2f}"),
     }
+    main, readme = EXPORT_FILES
+    source = _template("main.py.j2", _Code).render(**code)
+    try:  # (the template and the literals above are pushpull's: a failure here is a bug)
+        compile(source, main, "exec")
+    except SyntaxError as exc:
+        raise RuntimeError(f"the exported {main} does not compile: {exc}") from exc
+    return {main: source, readme: _template("README.md.j2", _Text).render(**text)}
+
+
+class _Code(str):
+    """Python source written by pushpull: a literal (`repr`, or JSON in a string literal)."""
+
+
+class _Text(str):
+    """README text escaped for where it goes (Markdown, or one shell word)."""
+
+
+def _template(name: str, allowed: type[str]) -> jinja2.Template:
+    """The template `name`, rendering only numbers and `allowed` strings: any other value (text
+    not escaped for the file) fails the export instead of being pasted in."""
+
+    def only(value: object) -> object:
+        if isinstance(value, allowed) or (
+            isinstance(value, int | float) and not isinstance(value, bool)
+        ):
+            return value
+        raise TypeError(f"{name}: a {type(value).__name__} value would be pasted in unescaped")
+
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(TEMPLATES)),
+        undefined=jinja2.StrictUndefined,
+        keep_trailing_newline=True,
+        finalize=only,
+    )
+    return env.get_template(name)
 
 
 def export(
