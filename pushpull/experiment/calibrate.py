@@ -34,6 +34,7 @@ from typing import Any, TextIO
 import yaml
 
 from pushpull.errors import PushpullError
+from pushpull.escaping import csv_cell
 from pushpull.experiment.analysis import analyse, read_run
 from pushpull.experiment.published import published
 from pushpull.experiment.runner import make_plan, run
@@ -247,8 +248,9 @@ def _columns(names: list[str]) -> list[str]:
 
 
 def _cell(value: Any) -> str:
-    """A value as history.csv writes it: text as it is, numbers and booleans as JSON."""
-    return value if isinstance(value, str) else json.dumps(value)
+    """A value as history.csv writes it: text through `escaping.csv_cell` (no formula for a
+    spreadsheet; a reader compares cells with this), numbers and booleans as JSON."""
+    return str(csv_cell(value)) if isinstance(value, str) else json.dumps(value)
 
 
 def _read_cell(prm: OpenParameter, text: str) -> Any:
