@@ -16,15 +16,40 @@ from pushpull.runtime.neighbors import (
 )
 from pushpull.runtime.obstacles import Obstacles
 
-__all__ = ["Percepts", "Region", "World", "line_of_sight", "pairwise"]
+__all__ = ["Percepts", "Region", "World", "line_of_sight", "pairwise", "read_only"]
+
+
+def read_only(a: np.ndarray) -> np.ndarray:
+    """A view of `a` that cannot be written to (`a` itself stays as writable as it was): what
+    behaviours and triggers are handed, so that none can change what the others perceive, or
+    move the robots by writing into their positions."""
+    view = _VIEW(a)
+    _SET_FLAGS(view, False)  # type: ignore[call-arg]  # (positional: cheaper, every step)
+    return view
+
+
+_VIEW = np.ndarray.view
+_SET_FLAGS = np.ndarray.setflags
+_view = read_only  # (Percepts' argument `read_only` hides the name there)
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    """`a`, made read-only in place: for arrays made for the percepts, which nothing writes to
+    once they are handed out."""
+    if a.flags.writeable:
+        _SET_FLAGS(a, False)  # type: ignore[call-arg]
+    return a
 
 
 @dataclass(frozen=True)
 class Region:
     """A circular named area (start, goal, ...)."""
 
-    center: np.ndarray  # [2]
+    center: np.ndarray  # [2], read-only
     radius: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "center", read_only(np.asarray(self.center)))
 
 
 @dataclass
@@ -41,6 +66,13 @@ class World:
     #: that differ only there, run as one batch); the obstacle_* fields are then the first's.
     trial_obstacles: Obstacles | None = None
     _same: dict[int, Obstacles] = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        # The arrays are read-only views: a behaviour given the world cannot change it for the
+        # others (or for the runtime, which measures arrival in its regions).
+        self.obstacle_centers = read_only(np.asarray(self.obstacle_centers))
+        self.obstacle_radii = read_only(np.asarray(self.obstacle_radii))
+        self.attributes = {k: read_only(np.asarray(v)) for k, v in self.attributes.items()}
 
     @property
     def n_agents(self) -> int:
@@ -87,6 +119,10 @@ class Percepts:
     True when agent i sees agent j (the segment between their centres misses every obstacle;
     an agent never sees itself), `offset[b, i, j]` points from j to i, `dist[b, i, j]` is its
     length. They cost O(N^2) memory, so code meant for large teams uses `pairs` instead.
+
+    Every array is read-only (`read_only=False` hands over the arrays given, as they are): a
+    behaviour or trigger cannot change what the others perceive, nor move the robots by
+    writing into their positions. Copy an array before changing it.
     """
 
     def __init__(
@@ -103,21 +139,32 @@ class Percepts:
         world: World | None = None,
         method: str = "dense",
         uniform: np.ndarray | None = None,  # [B, N, K] uniform [0, 1) for random triggers
+        read_only: bool = True,
     ):
         if world is None:
             raise TypeError("Percepts needs the world")
         if method not in ("dense", "kdtree"):
             raise ValueError(f"unknown neighbour method '{method}' (dense or kdtree)")
         b, n = pos.shape[:2]
-        self.step = step
-        self.pos = pos
         if state is None or time_in_state is None:
             zeros = np.zeros((b, n), dtype=np.int64)
             state = zeros if state is None else state
             time_in_state = zeros if time_in_state is None else time_in_state
+        urging = np.zeros((b, n), dtype=bool) if urging is None else urging
+        noise = np.zeros((b, n, 2)) if noise is None else noise
+        self._read_only = read_only
+        if read_only:  # views: the arrays given (the target's positions...) stay writable
+            pos, state, time_in_state = _view(pos), _view(state), _view(time_in_state)
+            urging, noise = _view(urging), _view(noise)
+            uniform = None if uniform is None else _view(uniform)
+            offset, dist, visible = (
+                None if a is None else _view(a) for a in (offset, dist, visible)
+            )
+        self.step = step
+        self.pos = pos
         self.state, self.time_in_state = state, time_in_state
-        self.urging = np.zeros((b, n), dtype=bool) if urging is None else urging
-        self.noise = np.zeros((b, n, 2)) if noise is None else noise
+        self.urging = urging
+        self.noise = noise
         self.uniform = uniform
         self.world = world
         self.method = method
@@ -137,8 +184,14 @@ class Percepts:
         step: int = 0,
         method: str | None = None,
         uniform: np.ndarray | None = None,
+        read_only: bool = False,
     ) -> Percepts:
-        """Percepts of robots at `pos` [B, N, 2]; `method` None picks one by team size."""
+        """Percepts of robots at `pos` [B, N, 2]; `method` None picks one by team size.
+
+        `read_only`: hand over read-only views of the arrays, as the runtime does. Left False
+        here (the helper of tests and examples), the arrays given are used as they are, so
+        that a test can see what a behaviour wrote into them (pushpull.testing does).
+        """
         pos = np.asarray(pos, dtype=float)
         return cls(
             step=step,
@@ -150,6 +203,7 @@ class Percepts:
             world=world,
             method=choose(pos.shape[1], pos.shape[0]) if method is None else method,
             uniform=uniform,
+            read_only=read_only,
         )
 
     def pairs(
@@ -197,17 +251,20 @@ class Percepts:
     @property
     def offset(self) -> np.ndarray:
         """[B, N, N, 2] from j to i (built on first use)."""
-        return self._dense.offset
+        offset = self._dense.offset
+        return _frozen(offset) if self._read_only else offset
 
     @property
     def dist(self) -> np.ndarray:
         """[B, N, N] distances (built on first use)."""
-        return self._dense.dist
+        dist = self._dense.dist
+        return _frozen(dist) if self._read_only else dist
 
     @property
     def visible(self) -> np.ndarray:
         """[B, N, N] bool line of sight (built on first use)."""
-        return self._dense.visible
+        visible = self._dense.visible
+        return _frozen(visible) if self._read_only else visible
 
     @property
     def dense_built(self) -> bool:
