@@ -7,7 +7,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pushpull.runtime.failures import BehaviorFailure, blame
+from pushpull.runtime.failures import (
+    BehaviorFailure,
+    PluginFailure,
+    bad_result,
+    blame,
+    contain,
+    everything,
+    guarded,
+    truth_problem,
+    vectors_problem,
+)
 from pushpull.runtime.neighbors import choose
 from pushpull.runtime.reference import reference_forced
 from pushpull.runtime.seeding import Streams, trial_seeds
@@ -17,7 +27,11 @@ from pushpull.runtime.terms import TermPlan
 from pushpull.targets.interface import Target
 from pushpull.world import Percepts
 
-__all__ = ["BehaviorFailure", "RunResult", "Runtime", "to_velocity"]
+__all__ = ["BehaviorFailure", "PluginFailure", "RunResult", "Runtime", "to_velocity"]
+
+_NDARRAY = np.ndarray
+_FLOAT = np.dtype(np.float64)
+_BOOL = np.dtype(bool)
 
 
 def _any(mask: np.ndarray) -> bool:
@@ -226,7 +240,10 @@ class Runtime:
         self.motion = team.motion
         self.asynchronous = self.motion.updates == "asynchronous"
         self.streams = Streams(self.seeds, self.trials, n, team.draws, self.asynchronous)
-        self.plan = TermPlan.of(team)
+        # (asks each behaviour whether it contributes, and reads its parameters)
+        self.plan = guarded(
+            team, everything(team), "when the run was set up", lambda: TermPlan.of(team)
+        )
         self._which: dict[int, tuple] = {}
         if small is None:
             small = not reference_forced()
@@ -240,12 +257,19 @@ class Runtime:
 
     def _reset(self, b: int) -> None:
         self.target.reset()
-        for role in self.team.roles:
+        team = self.team
+        for role in team.roles:
             for asm in role.assemblages:
                 for beh in asm.behaviors:
-                    beh.reset(b)
-        for trig in self.team.triggers():
-            trig.reset(b)
+                    try:
+                        beh.reset(b)
+                    except BaseException as exc:
+                        contain(team, beh, exc, "at reset, before step 0", "reset")
+        for trig in team.triggers():
+            try:
+                trig.reset(b)
+            except BaseException as exc:
+                contain(team, trig, exc, "at reset, before step 0", "reset")
         if self._small is not None:
             self._small.reset()
         self._which = {}  # per role: which assemblage each agent runs; recomputed on change
@@ -262,6 +286,7 @@ class Runtime:
             step=t,
             method=self.neighbors,
             uniform=self.streams.uniform_at(t, n),
+            read_only=True,
         )
 
     def run(
@@ -314,7 +339,7 @@ class Runtime:
                 if n_meas:
                     trials.arrived(inside == n_meas, t)
                 if team.stop_when is not None:
-                    done = np.logical_and.reduce(team.stop_when(p), axis=1)
+                    done = np.logical_and.reduce(self._holds(team.stop_when, p, (b, n)), axis=1)
             if done is not None:
                 trials.stop(done, t)
             rec.positions(pos)
@@ -395,6 +420,7 @@ class Runtime:
                     step=p.step,
                     method=self.neighbors,
                     uniform=p.uniform,
+                    read_only=True,
                 )
             turn = np.zeros((b, n), dtype=bool)
             turn[rows, order[:, k]] = True
@@ -428,31 +454,68 @@ class Runtime:
                 continue
             sl = role.agents
             cur = state[:, sl]
-            moved = np.zeros(cur.shape, dtype=bool)
+            want = cur.shape
+            moved = np.zeros(want, dtype=bool)
             out = new[:, sl]
             taken = None if self._fired is None else self._fired[:, sl]
             for k, tr in enumerate(role.transitions):
                 at = (cur == tr.source) & ~moved
+                trig = tr.trigger
                 if not _any(at):
-                    if tr.trigger.stateful:  # keeps its history current
-                        tr.trigger(p)
+                    try:
+                        if trig.stateful:  # keeps its history current
+                            trig(p)
+                    except BaseException as exc:
+                        contain(self.team, trig, exc, f"at step {p.step}")
                     continue
-                fire = at & tr.trigger(p)
+                try:
+                    value = trig(p)
+                except BaseException as exc:
+                    contain(self.team, trig, exc, f"at step {p.step}")
+                if type(value) is not _NDARRAY or value.shape != want or value.dtype is not _BOOL:
+                    value = self._truth(trig, value, want, p.step)
+                fire = at & value
                 out[fire] = tr.target
                 if taken is not None:
                     taken[fire] = k
                 moved |= fire
         return new
 
+    def _holds(self, trig, p: Percepts, want: tuple) -> np.ndarray:
+        """`trig(p)`, checked: a [B, n] bool array (PluginFailure otherwise)."""
+        try:
+            value = trig(p)
+        except BaseException as exc:
+            contain(self.team, trig, exc, f"at step {p.step}")
+        if type(value) is not _NDARRAY or value.shape != want or value.dtype is not _BOOL:
+            value = self._truth(trig, value, want, p.step)
+        return value
+
+    # What a step's checks call when a result is not the plain array expected: the array (a
+    # subclass of ndarray, say, seen as one; float32 vectors), or a PluginFailure.
+    def _truth(self, trig, value, want: tuple, step: int) -> np.ndarray:
+        problem = truth_problem(value, want)
+        if problem is not None:
+            bad_result(self.team, trig, problem, f"at step {step}")
+        return np.ndarray.view(value, _NDARRAY)
+
+    def _vectors_of(self, beh, value, want: tuple, step: int) -> np.ndarray:
+        problem = vectors_problem(value, want)
+        if problem is not None:
+            bad_result(self.team, beh, problem, f"at step {step}")
+        return np.ndarray.view(value, _NDARRAY)
+
     def _vectors(self, p: Percepts, state: np.ndarray) -> np.ndarray:
         """Each agent's active assemblage: the gain-weighted sum of its behaviours' vectors."""
         b, n = state.shape
         out = np.zeros((b, n, 2))
         tap = self._tap
+        done: dict[int, np.ndarray] = {}  # this step's vectors, by behaviour (shared ones once)
         for k, (role, terms) in enumerate(zip(self.team.roles, self.plan.terms, strict=True)):
             sl = role.agents
             if sl.stop == sl.start:
                 continue
+            want = (b, sl.stop - sl.start, 2)
             found = self._which.get(k)
             if found is None:
                 which = role.assemblage_of_state[state[:, sl] - role.first_state]
@@ -461,19 +524,31 @@ class Runtime:
                 users = [None if single is not None else which == i for i in range(len(terms))]
                 found = self._which[k] = (single, users)
             single, users = found
-            done: dict[int, np.ndarray] = {}  # this step's vectors of shared behaviours
             for i, (active, stateful) in enumerate(terms):
                 used = users[i]
                 if (single is not None and single != i) or (used is not None and not _any(used)):
                     # Nobody runs it: only keep stateful behaviours' state current.
                     for beh in stateful:
-                        beh(p)
+                        try:
+                            beh(p)
+                        except BaseException as exc:
+                            contain(self.team, beh, exc, f"at step {p.step}")
                     continue
-                total = np.zeros((b, sl.stop - sl.start, 2))
+                total = np.zeros(want)
                 for j, (gain, beh) in enumerate(active):
                     vec = done.get(id(beh))
                     if vec is None:
-                        vec = done[id(beh)] = beh(p)
+                        try:
+                            vec = beh(p)
+                        except BaseException as exc:
+                            contain(self.team, beh, exc, f"at step {p.step}")
+                        if (
+                            type(vec) is not _NDARRAY
+                            or vec.shape != want
+                            or vec.dtype is not _FLOAT
+                        ):
+                            vec = self._vectors_of(beh, vec, want, p.step)
+                        done[id(beh)] = vec
                     weighted = vec if gain == 1.0 else gain * vec
                     total += weighted
                     if tap is not None:  # recording: keep the term where this assemblage runs
@@ -484,5 +559,5 @@ class Runtime:
                 else:
                     out[:, sl] = np.where(used[..., None], total, out[:, sl])
         if not np.logical_and.reduce(np.isfinite(out), axis=None):
-            blame(self.team, p, state)
+            blame(self.team, done, state, p.step)
         return out

@@ -23,16 +23,25 @@ arrays it fills when a run records (`fired`, `tap`); it reads nothing else of th
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
 from pushpull.behaviors.base import Behavior, area_xy, has_kernel, indices, noise_directions
-from pushpull.runtime.failures import BehaviorFailure, blame
+from pushpull.runtime.failures import (
+    bad_result,
+    blame,
+    contain,
+    kernel_truth_problem,
+    kernel_vectors_problem,
+    truth_problem,
+    vectors_problem,
+)
 from pushpull.runtime.scalarpercepts import ScalarPercepts, sight_of
 from pushpull.runtime.seeding import Streams
 from pushpull.runtime.team import Team
 from pushpull.runtime.terms import TermPlan
-from pushpull.triggers import Trigger, holds, inside_xy
+from pushpull.triggers import Trigger, inside_xy
 from pushpull.world import World
 
 #: The most robots a trial may have for this path: from about 30 on, pair-by-pair Python costs
@@ -88,12 +97,25 @@ class SmallTeam:
             (
                 role.agents.start,
                 role.agents.stop,
-                [(k, t.source, t.target, t.trigger) for k, t in enumerate(role.transitions)],
+                [
+                    (
+                        k,
+                        t.source,
+                        t.target,
+                        t.trigger,
+                        self._stateful(t.trigger),
+                        has_kernel(type(t.trigger)),
+                    )
+                    for k, t in enumerate(role.transitions)
+                ],
             )
             for role in self.team.roles
             if role.transitions
         ]
         self._cache: dict[tuple, list] = {}
+        #: id() of the triggers whose result has been checked in full this run (each is
+        #: checked in full on its first call, and by its length on every other).
+        self._checked: set[int] = set()
         self._sight = sight_of(self.team.world)
         meas, region = self.team.measure_agents, self.team.measure_region
         self._measured = indices(meas, self.n), area_xy(region)
@@ -111,7 +133,7 @@ class SmallTeam:
 
     def sense(self, pos, state, urging, time_in, step: int) -> ScalarPercepts:
         """The step's percepts, with the run's noise and random draws for this step."""
-        return ScalarPercepts(
+        s = ScalarPercepts(
             pos,
             self.team.world,
             state,
@@ -123,37 +145,84 @@ class SmallTeam:
             self._sight,
             self._directions,
         )
+        # The states as the runtime reads them: its own copy, whatever a kernel does to s.state.
+        self._states = tuple(s.state)
+        return s
 
     def inside(self, s: ScalarPercepts) -> int:
         """How many measured robots are in the measured region (as the runtime counts)."""
         return sum(inside_xy(s, *self._measured))
 
-    def holds(self, trig: Trigger, s: ScalarPercepts) -> list:
-        """[n] bool of `trig` for its agents (the one trial)."""
-        return holds(trig, s)
+    def holds(
+        self, trig: Trigger, s: ScalarPercepts, n: int | None = None, kernel: bool | None = None
+    ) -> list:
+        """[n] bool of `trig` for its agents (the one trial): its kernel where it has one
+        (`kernel`: whether it has, when known), else its __call__ on the batched percepts;
+        checked (in full on its first call of the run, by its length on every other)."""
+        if n is None:
+            n = trig.agents.stop - trig.agents.start
+        if kernel is None:
+            kernel = has_kernel(type(trig))
+        try:
+            if kernel:
+                value = trig.kernel(s)  # type: ignore[attr-defined]
+            else:
+                value = self._array(trig, trig(s.percepts), (1, n), s.step)
+        except BaseException as exc:
+            contain(self.team, trig, exc, f"at step {s.step}")
+        if type(value) is not list or len(value) != n or id(trig) not in self._checked:
+            problem = kernel_truth_problem(value, n, "kernel " if kernel else "")
+            if problem is not None:
+                bad_result(self.team, trig, problem, f"at step {s.step}")
+            self._checked.add(id(trig))
+        return value  # type: ignore[no-any-return]
+
+    def _array(self, obj, value, want: tuple, step: int) -> list:
+        """The one trial's values of a __call__'s result, checked."""
+        problem = (vectors_problem if len(want) == 3 else truth_problem)(value, want)
+        if problem is not None:
+            bad_result(self.team, obj, problem, f"at step {step}")
+        return np.ndarray.view(value, np.ndarray)[0].tolist()  # type: ignore[no-any-return]
+
+    def _vectors_of(self, beh: Behavior, kernel: bool, s: ScalarPercepts, n: int) -> list:
+        """A behaviour's vectors for the one trial, from its kernel where it has one (for a
+        behaviour nobody runs, whose state is kept current)."""
+        try:
+            if kernel:
+                return beh.kernel(s)  # type: ignore[attr-defined, no-any-return]
+            return self._array(beh, beh(s.percepts), (1, n, 2), s.step)
+        except BaseException as exc:
+            contain(self.team, beh, exc, f"at step {s.step}")
+
+    def _check(self, beh: Behavior, value, n: int, kernel: bool, step: int) -> None:
+        """A PluginFailure if `value` is not n (x, y) pairs of finite numbers."""
+        problem = kernel_vectors_problem(value, n, "kernel " if kernel else "")
+        if problem is not None:
+            bad_result(self.team, beh, problem, f"at step {step}")
 
     def transitions(self, s: ScalarPercepts, fired: np.ndarray | None) -> tuple:
         """Runtime._transitions on Python values: the [1, N] new states (None when none
         changed) and the states as a list; `fired` gets the transitions taken."""
-        cur = s.state
+        cur = self._states
         new = None
         taken = [-1] * self.n if fired is not None else None
         for lo, hi, transitions in self._transitions:
             mine = cur[lo:hi]
             moved = None
-            for k, source, target, trig in transitions:
+            n = hi - lo
+            for k, source, target, trig, stateful, kernel in transitions:
                 if source not in mine or (moved is not None and all(moved)):
-                    if trig.stateful:  # keeps its history current
-                        self.holds(trig, s)
+                    if stateful:  # keeps its history current
+                        self.holds(trig, s, n, kernel)
                     continue
                 if moved is None:
-                    moved = [False] * (hi - lo)
+                    moved = [False] * n
                 at = [st == source and not m for st, m in zip(mine, moved, strict=True)]
                 if not any(at):
-                    if trig.stateful:
-                        self.holds(trig, s)
+                    if stateful:
+                        self.holds(trig, s, n, kernel)
                     continue
-                fire = self.holds(trig, s)
+                fire = self.holds(trig, s, n, kernel)
                 for i, (a, f) in enumerate(zip(at, fire, strict=True)):
                     if a and f:
                         if new is None:
@@ -168,16 +237,24 @@ class SmallTeam:
             return None, cur
         return np.array([new], dtype=np.int64), new
 
-    def _compute(self, beh: Behavior, s: ScalarPercepts) -> list:
-        if has_kernel(type(beh)):
-            return beh.kernel(s)  # type: ignore[attr-defined, no-any-return]
-        return beh(s.percepts)[0].tolist()  # type: ignore[no-any-return]
+    def _stateful(self, trig: Trigger) -> bool:
+        """Whether `trig` keeps a history (read once a run)."""
+        try:
+            return bool(trig.stateful)
+        except BaseException as exc:
+            contain(self.team, trig, exc, "when the run was set up", "stateful")
 
-    def _plan(self, states: list) -> list:
-        """Per role: each assemblage's terms, stateful behaviours, recording columns and the
-        robots (offsets in the role) that run it, for these states (kept per states)."""
+    def _plan(self, states: Sequence[int]) -> tuple[list, bool]:
+        """Per role: its first robot, its number of robots, and each assemblage's terms,
+        stateful behaviours, recording columns and the robots (offsets in the role) that run
+        it, for these states (kept per states); and whether they are new this run.
+
+        The behaviours a step calls depend on the states alone: each is first called in a step
+        whose states are new, where the results are checked in full.
+        """
         key = tuple(states)
         found = self._cache.get(key)
+        fresh = found is None
         if found is None:
             found = []
             for k, lo, hi, first, asm in self._roles:
@@ -186,11 +263,11 @@ class SmallTeam:
                     (terms, stateful, columns, [i for i, w in enumerate(which) if w == a])
                     for a, terms, stateful, columns in self._plans[k]
                 ]
-                found.append((lo, plan))
+                found.append((lo, hi - lo, plan))
             if len(self._cache) > 4096:  # (a long run through many states: start again)
                 self._cache.clear()
             self._cache[key] = found
-        return found
+        return found, fresh
 
     def vectors(
         self, s: ScalarPercepts, states: list, tap: np.ndarray | None
@@ -202,43 +279,62 @@ class SmallTeam:
         normalize, speed, max_speed = self._motion
         sqrt = math.sqrt
         check = 0.0  # stays zero while every sum is finite
-        for lo, plan in self._plan(states):
-            done: dict[int, list] = {}
+        done: dict[int, list] = {}  # this step's vectors, by behaviour (shared ones once)
+        plans, fresh = self._plan(states)
+        for lo, n, plan in plans:
             for terms, stateful, columns, rows in plan:
                 if not rows:
                     for beh in stateful:  # nobody runs it: only keep its state current
-                        self._compute(beh, s)
+                        self._vectors_of(beh, has_kernel(type(beh)), s, n)
                     continue
                 vecs = []
                 for gain, beh, kernel in terms:
                     vec = done.get(id(beh))
                     if vec is None:
-                        vec = beh.kernel(s) if kernel else beh(s.percepts)[0].tolist()
+                        try:
+                            if kernel:
+                                vec = beh.kernel(s)
+                            else:
+                                vec = self._array(beh, beh(s.percepts), (1, n, 2), s.step)
+                        except BaseException as exc:
+                            contain(self.team, beh, exc, f"at step {s.step}")
+                        if fresh:  # (its first call this run may be now: checked in full)
+                            self._check(beh, vec, n, kernel, s.step)
                         done[id(beh)] = vec
                     vecs.append((gain, vec))
-                # gain * v is v itself for a gain of 1, as the numpy path's `vec if gain == 1`.
-                for i in rows:
-                    vx = vy = 0.0
-                    for gain, vec in vecs:
-                        v = vec[i]
-                        vx += gain * v[0]
-                        vy += gain * v[1]
-                    out[lo + i] = (vx, vy)
-                    check += vx * 0.0 + vy * 0.0
-                    # to_velocity
-                    norm = sqrt(vx * vx + vy * vy)
-                    safe = norm if norm > 0 else 1.0
-                    if normalize:
-                        scale = max_speed / safe if norm > 0 else 0.0
-                    else:
-                        scale = max_speed / (speed * safe) if speed * norm > max_speed else 1.0
-                        scale = scale * speed
-                    velocity[lo + i] = (vx * scale, vy * scale)
-                if tap is not None:  # recording: each term where this assemblage runs
+                try:
+                    # gain * v is v itself for a gain of 1, as the numpy path's `vec if gain == 1`.
                     for i in rows:
-                        for (gain, vec), col in zip(vecs, columns, strict=True):
-                            tap[0, lo + i, col] = (gain * vec[i][0], gain * vec[i][1])
+                        vx = vy = 0.0
+                        for gain, vec in vecs:
+                            v = vec[i]
+                            vx += gain * v[0]
+                            vy += gain * v[1]
+                        out[lo + i] = (vx, vy)
+                        check += vx * 0.0 + vy * 0.0
+                        # to_velocity
+                        norm = sqrt(vx * vx + vy * vy)
+                        safe = norm if norm > 0 else 1.0
+                        if normalize:
+                            scale = max_speed / safe if norm > 0 else 0.0
+                        else:
+                            scale = max_speed / (speed * safe) if speed * norm > max_speed else 1.0
+                            scale = scale * speed
+                        velocity[lo + i] = (vx * scale, vy * scale)
+                    if tap is not None:  # recording: each term where this assemblage runs
+                        for i in rows:
+                            for (gain, vec), col in zip(vecs, columns, strict=True):
+                                tap[0, lo + i, col] = (gain * vec[i][0], gain * vec[i][1])
+                except Exception as exc:  # a kernel's values that are not numbers after all
+                    self._recheck(terms, done, exc, s, n)
         if check != 0.0:
-            blame(self.team, s.percepts, np.array([states]))  # names the behaviour
-            raise BehaviorFailure(f"the summed vectors are not finite at step {s.step}")
+            blame(self.team, done, np.array([states]), s.step)  # names the behaviour
         return out, np.array(velocity).reshape(1, self.n, 2)
+
+    def _recheck(self, terms, done: dict, exc: Exception, s: ScalarPercepts, n: int) -> None:
+        """Name the behaviour whose values made the sums fail (`exc`)."""
+        for _, beh, kernel in terms:
+            problem = kernel_vectors_problem(done[id(beh)], n, "kernel " if kernel else "")
+            if problem is not None:
+                bad_result(self.team, beh, problem, f"at step {s.step}")
+        contain(self.team, None, exc, f"at step {s.step}", among=[b for _, b, _ in terms])
