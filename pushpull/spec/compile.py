@@ -1,4 +1,10 @@
-"""Compile a checked scenario into arrays and bound behaviour/trigger objects."""
+"""Compile a checked scenario into arrays and bound behaviour/trigger objects.
+
+Binding runs each class's code (its `__init__`, and a trigger's `describe()`, which is checked
+here so that the run's files can be written): what that raises, other than a `BindError` (a
+parameter naming something the scenario lacks, reported at its line), is a `PluginFailure`
+naming the class, its distribution, where the file uses it and the cause.
+"""
 
 from __future__ import annotations
 
@@ -6,6 +12,8 @@ import numpy as np
 
 from pushpull.behaviors.base import BindError
 from pushpull.errors import Problem, SpecError
+from pushpull.escaping import printable
+from pushpull.runtime.failures import PluginFailure, a_class, failure, guarded, leaves, raised
 from pushpull.runtime.team import (
     CompiledAssemblage,
     CompiledRole,
@@ -17,6 +25,9 @@ from pushpull.spec.models import Blocks, Origin, Scenario, ScenarioSpec, Trigger
 from pushpull.spec.registry import Registry, default_registry
 from pushpull.triggers import Combined, InScope, StateTable, Trigger
 from pushpull.world import Region, World
+
+#: When a failure in a class's code happened, while binding (for messages).
+COMPILING = "when the team was compiled"
 
 
 def obstacles_of(spec: ScenarioSpec) -> tuple[np.ndarray, np.ndarray]:
@@ -41,13 +52,37 @@ def _attributes(scenario: Scenario, roles: dict[str, slice], n: int) -> dict[str
     return out
 
 
-def _bind(cls, params, world, agents, origin: Origin, problems: list[Problem], *extra):
+def _bind(cls, params, world, agents, origin: Origin, problems: list[Problem], place: str, *extra):
+    """An instance of `cls` bound to the world, or None with its problem recorded.
+
+    `place`: where the team uses it (' in assemblage A (role mark)'), for a PluginFailure.
+    """
     try:
         return cls(params, world, agents, *extra)
     except BindError as exc:
         sub = tuple(int(p) if p.isdigit() else p for p in exc.field.split("."))
         problems.append(origin.problem(str(exc), sub))
         return None
+    except KeyboardInterrupt:
+        raise
+    except BaseException as exc:  # the class's own code failed: name it and where it is used
+        at = origin.problem("")
+        when = f"when bound to the scenario ({printable(at.file)}:{at.line}:{at.col})"
+        raise failure(cls, place, when, f"__init__ raised {raised(exc)}") from exc
+
+
+def _described(trig: Trigger, place: str) -> None:
+    """Check that a bound trigger describes itself (diagrams and the run's files show it)."""
+    when = "when asked to describe itself"
+    try:
+        text = trig.describe()
+    except (KeyboardInterrupt, PluginFailure):
+        raise
+    except BaseException as exc:
+        raise failure(trig, place, when, f"describe raised {raised(exc)}") from exc
+    if type(text) is not str or not text:
+        shown = "an empty string" if type(text) is str else a_class(text)
+        raise failure(trig, place, when, f"describe() returned {shown}; it must return a label")
 
 
 def compile_trigger(
@@ -57,18 +92,25 @@ def compile_trigger(
     states: StateTable,
     registry: Registry,
     problems: list[Problem],
+    place: str = "",
 ) -> Trigger | None:
     if node.params is None:
         kids = [
-            compile_trigger(c, world, agents, states, registry, problems) for c in node.children
+            compile_trigger(c, world, agents, states, registry, problems, place)
+            for c in node.children
         ]
         bound = [k for k in kids if k is not None]
         if len(bound) < len(kids):
             return None
-        return Combined(node.name, bound, agents.stop - agents.start)
+        n = agents.stop - agents.start
+        combined: Trigger = guarded(None, bound, COMPILING, Combined, node.name, bound, n)
+        return combined
     cls = registry.get("trigger", node.name).obj
     where = Origin(node.origin.doc, (*node.origin.path, node.name))
-    return _bind(cls, node.params, world, agents, where, problems, states)
+    trig = _bind(cls, node.params, world, agents, where, problems, place, states)
+    if trig is not None:
+        _described(trig, place)
+    return trig  # type: ignore[no-any-return]
 
 
 def compile_team(scenario: Scenario, registry: Registry | None = None) -> Team:
@@ -116,10 +158,11 @@ def compile_team(scenario: Scenario, registry: Registry | None = None) -> Team:
         assemblages = []
         for a in distinct:
             behaviors, gains, labels = [], [], []
+            place = f" in assemblage {printable(a.spec.assemblage)} (role {printable(role)})"
             for term in a.terms:
                 cls = registry.get("behavior", term.use.behavior).obj
                 where = Origin(term.origin.doc, (*term.origin.path, "params"))
-                b = _bind(cls, term.params, world, agents, where, problems)
+                b = _bind(cls, term.params, world, agents, where, problems, place)
                 behaviors.append(b)
                 gains.append(term.use.gain)
                 labels.append(term.use.label or term.use.behavior)
@@ -131,15 +174,31 @@ def compile_team(scenario: Scenario, registry: Registry | None = None) -> Team:
         transitions = []
         for ft in flat.transitions:
             key = id(ft.node)
+            place = (
+                f" on the transition {printable(ft.source)} -> {printable(ft.target)} "
+                f"(role {printable(role)})"
+            )
             if key not in bound:
-                bound[key] = compile_trigger(ft.node, world, agents, table, registry, problems)
+                bound[key] = compile_trigger(
+                    ft.node, world, agents, table, registry, problems, place
+                )
             trig = bound[key]
             if trig is None:
                 continue  # its problem is recorded, and no team is built
             if ft.scope:
                 # `after` and the like count the time since the sub-mission's state was entered.
                 scope = np.array([ids[role][s] for s in ft.scope])
-                trig = scoped.setdefault((key, ft.scope), InScope(trig, scope, agents))
+                if (key, ft.scope) not in scoped:  # (InScope resets the trigger it wraps)
+                    scoped[(key, ft.scope)] = guarded(
+                        None,
+                        leaves(trig),
+                        COMPILING,
+                        InScope,
+                        trig,
+                        scope,
+                        agents,
+                    )
+                trig = scoped[(key, ft.scope)]
             transitions.append(CompiledTransition(ids[role][ft.source], ids[role][ft.target], trig))
         compiled.append(
             CompiledRole(
@@ -157,7 +216,15 @@ def compile_team(scenario: Scenario, registry: Registry | None = None) -> Team:
         )
     stop = None
     if scenario.stop_when is not None:
-        stop = compile_trigger(scenario.stop_when, world, slice(0, n), table, registry, problems)
+        stop = compile_trigger(
+            scenario.stop_when,
+            world,
+            slice(0, n),
+            table,
+            registry,
+            problems,
+            " in the scenario's stop_when",
+        )
     if problems:
         raise SpecError(problems)
     team = Team(
@@ -177,13 +244,18 @@ def compile_team(scenario: Scenario, registry: Registry | None = None) -> Team:
         scenario=scenario,
         states=table,
     )
-    # Each random trigger gets its own columns of the step's uniform numbers.
-    leaves = {id(t): t for expr in team.triggers() for t in expr.leaves()}
-    for trig in leaves.values():
+    # Each random trigger gets its own columns of the step's uniform numbers (a trigger inside
+    # a sub-mission's scope too).
+    found = {id(t): t for expr in team.triggers() for t in leaves(expr)}
+    guarded(team, found.values(), COMPILING, _draws, team, found)
+    return team
+
+
+def _draws(team: Team, triggers: dict[int, Trigger]) -> None:
+    for trig in triggers.values():
         if trig.draws:
             trig.first_draw = team.draws
             team.draws += trig.draws
-    return team
 
 
 def _assemblage(fs) -> str:

@@ -7,15 +7,20 @@ registers anything. Each entry records the distribution and version that supplie
 
 A plugin that fails to import, or supplies something that is not a valid behaviour or trigger,
 becomes a `PluginProblem` naming the entry point, its distribution and the cause; the other
-entries load as usual. A name supplied by two distributions is registered by neither: using it
-is an error naming both.
+entries load as usual. Whatever an import raises is caught (`SystemExit` too: a plugin's
+`sys.exit()` is that plugin failing, not the command ending; only KeyboardInterrupt passes),
+and what an import prints goes to stderr, so that a command's standard output (`--json`)
+holds only what the command writes. A name supplied by two distributions is registered by
+neither: using it is an error naming both.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
-from collections.abc import Callable, Iterable
+import sys
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from functools import cache
 from typing import TYPE_CHECKING, Any
@@ -24,7 +29,9 @@ from pydantic import BaseModel
 
 from pushpull import DISTRIBUTION
 from pushpull.errors import PushpullError, did_you_mean
+from pushpull.escaping import printable
 from pushpull.parameters import is_declaration
+from pushpull.runtime.failures import note_origin, raised
 from pushpull.spec.entrypoints import EntryPoint, entry_points
 
 if TYPE_CHECKING:
@@ -68,7 +75,7 @@ class PluginProblem:
     cause: str
 
     def __str__(self) -> str:
-        return (
+        return printable(
             f"{self.kind} plugin '{self.name}' ({self.source}) from "
             f"{self.provider} {self.version}: {self.cause}"
         ).replace("  ", " ")
@@ -168,6 +175,7 @@ class Registry:
         if entry.name in table:
             raise NameClash(_clash_message(kind, entry.name, [table[entry.name], entry]))
         table[entry.name] = entry
+        note_origin(obj, provider, version, entry.source)
         return entry
 
     def load_entry_points(
@@ -228,29 +236,47 @@ class Registry:
         return added
 
     def _load_one(self, kind: str, ep: EntryPoint) -> Entry | None:
-        """The checked entry for one entry point, or None (and a recorded problem)."""
+        """The checked entry for one entry point, or None (and a recorded problem).
+
+        Importing it, and reading the class it gives, runs the plugin's code: anything that
+        raises (SystemExit included; KeyboardInterrupt passes) is recorded as its problem, and
+        what it prints goes to stderr.
+        """
 
         def fail(cause: str) -> None:
             problem = PluginProblem(kind, ep.name, ep.value, ep.provider, ep.version, cause)
             self.problems.append(problem)
             self._unusable.setdefault((kind, ep.name), f"its plugin could not be loaded: {problem}")
 
-        try:
-            obj = ep.load()
-        except Exception as exc:  # a plugin's import may fail in any way
-            fail(f"failed to import: {type(exc).__name__}: {exc}")
-            return None
-        reasons = contract_problems(kind, obj)
+        with _output_to_stderr():
+            try:
+                obj = ep.load()
+            except KeyboardInterrupt:
+                raise
+            except BaseException as exc:  # a plugin's import may fail in any way
+                fail(f"failed to import: {raised(exc)}")
+                return None
+            try:
+                reasons = contract_problems(kind, obj)
+                named = None if reasons else obj.name
+                if named is not None and not isinstance(named, str):
+                    reasons = [f"`name` must be a string, not {type(named).__name__}"]
+            except KeyboardInterrupt:
+                raise
+            except BaseException as exc:  # reading the class ran its code (a metaclass's)
+                fail(f"failed when its class was read: {raised(exc)}")
+                return None
         if reasons:
             fail(f"is not a valid {kind}: " + "; ".join(reasons))
             return None
-        if obj.name != ep.name:
+        if type(named) is not str or type(ep.name) is not str or named != ep.name:
             fail(
-                f"the entry point is named '{ep.name}' but the class's name is '{obj.name}'; "
+                f"the entry point is named '{ep.name}' but the class's name is '{named}'; "
                 "missions use the class's name, so make the two the same"
             )
             return None
-        return Entry(obj.name, kind, obj, ep.provider, ep.version, ep.value)
+        note_origin(obj, ep.provider, ep.version, ep.value)
+        return Entry(named, kind, obj, ep.provider, ep.version, ep.value)
 
     def get(self, kind: str, name: str, also_known: Iterable[str] = ()) -> Entry:
         """The entry for `name`, or UnknownName with a message that names the fix.
@@ -267,6 +293,34 @@ class Registry:
             "package provides it, check that the package is installed in this environment "
             "(`pushpull behaviors list` shows what is)"
         )
+
+
+@contextlib.contextmanager
+def _output_to_stderr() -> Iterator[None]:
+    """Within it, what is written to standard output goes to standard error: by Python code
+    (sys.stdout) and by anything writing to file descriptor 1 (a C extension, a subprocess)."""
+    _flush(sys.stdout)
+    saved = None
+    try:
+        saved = os.dup(1)
+        os.dup2(2, 1)
+    except OSError:  # no such descriptors (an embedded interpreter): sys.stdout alone
+        if saved is not None:
+            os.close(saved)
+            saved = None
+    try:
+        with contextlib.redirect_stdout(sys.stderr):
+            yield
+    finally:
+        _flush(sys.stderr)
+        if saved is not None:
+            os.dup2(saved, 1)
+            os.close(saved)
+
+
+def _flush(stream: Any) -> None:
+    with contextlib.suppress(Exception):  # closed, None, or a stand-in without flush
+        stream.flush()
 
 
 def _at_hand(obj: object) -> Callable[[], object]:
