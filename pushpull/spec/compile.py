@@ -13,7 +13,15 @@ import numpy as np
 from pushpull.behaviors.base import BindError
 from pushpull.errors import Problem, SpecError
 from pushpull.escaping import printable
-from pushpull.runtime.failures import PluginFailure, a_class, failure, guarded, leaves, raised
+from pushpull.runtime.failures import (
+    PluginFailure,
+    a_class,
+    culprit,
+    failure,
+    guarded,
+    leaves,
+    raised,
+)
 from pushpull.runtime.team import (
     CompiledAssemblage,
     CompiledRole,
@@ -72,17 +80,26 @@ def _bind(cls, params, world, agents, origin: Origin, problems: list[Problem], p
 
 
 def _described(trig: Trigger, place: str) -> None:
-    """Check that a bound trigger describes itself (diagrams and the run's files show it)."""
+    """Check that a bound trigger describes itself and says which states it watches
+    (diagrams and the run's files show both)."""
     when = "when asked to describe itself"
     try:
-        text = trig.describe()
+        text, watched = trig.describe(), trig.watches()
     except (KeyboardInterrupt, PluginFailure):
         raise
     except BaseException as exc:
-        raise failure(trig, place, when, f"describe raised {raised(exc)}") from exc
+        found = culprit([trig], exc)  # describe, watches, or a method they call
+        action = found[1] if found is not None else "describe"
+        raise failure(trig, place, when, f"{action} raised {raised(exc)}") from exc
     if type(text) is not str or not text:
         shown = "an empty string" if type(text) is str else a_class(text)
         raise failure(trig, place, when, f"describe() returned {shown}; it must return a label")
+    if type(watched) is not list or not all(
+        type(w) is tuple and len(w) == 2 and all(type(x) is str for x in w) for w in watched
+    ):
+        raise failure(
+            trig, place, when, "watches() must return a list of (role, state) pairs of strings"
+        )
 
 
 def compile_trigger(
