@@ -154,12 +154,21 @@ class Percepts:
         noise = np.zeros((b, n, 2)) if noise is None else noise
         self._read_only = read_only
         if read_only:  # views: the arrays given (the target's positions...) stay writable
-            pos, state, time_in_state = _view(pos), _view(state), _view(time_in_state)
-            urging, noise = _view(urging), _view(noise)
-            uniform = None if uniform is None else _view(uniform)
-            offset, dist, visible = (
-                None if a is None else _view(a) for a in (offset, dist, visible)
-            )
+            # (written out: this runs at every step, and each call here costs)
+            view, freeze = _VIEW, _SET_FLAGS
+            pos, state, time_in_state = view(pos), view(state), view(time_in_state)
+            urging, noise = view(urging), view(noise)
+            freeze(pos, False)  # type: ignore[call-arg]
+            freeze(state, False)  # type: ignore[call-arg]
+            freeze(time_in_state, False)  # type: ignore[call-arg]
+            freeze(urging, False)  # type: ignore[call-arg]
+            freeze(noise, False)  # type: ignore[call-arg]
+            if uniform is not None:
+                uniform = _view(uniform)
+            if offset is not None or dist is not None or visible is not None:
+                offset, dist, visible = (
+                    None if a is None else _view(a) for a in (offset, dist, visible)
+                )
         self.step = step
         self.pos = pos
         self.state, self.time_in_state = state, time_in_state

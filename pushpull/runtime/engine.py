@@ -329,7 +329,7 @@ class Runtime:
                 count = small.inside(s)
                 if n_meas and count == n_meas and trials.first_all[0] < 0:
                     trials.first_all[0] = t
-                if team.stop_when is not None and all(small.holds(team.stop_when, s)):
+                if team.stop_when is not None and all(small.holds(team.stop_when, s, n)):
                     done = np.ones(1, dtype=bool)
             else:
                 p = self._sense(pos, trials.state, trials.urging, trials.time_in, t)

@@ -159,11 +159,11 @@ class SmallTeam:
         """[n] bool of `trig` for its agents (the one trial): its kernel where it has one
         (`kernel`: whether it has, when known), else its __call__ on the batched percepts;
         checked (in full on its first call of the run, by its length on every other)."""
-        if n is None:
-            n = trig.agents.stop - trig.agents.start
         if kernel is None:
             kernel = has_kernel(type(trig))
         try:
+            if n is None:
+                n = trig.agents.stop - trig.agents.start
             if kernel:
                 value = trig.kernel(s)  # type: ignore[attr-defined]
             else:
