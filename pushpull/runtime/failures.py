@@ -7,9 +7,11 @@ the runtime makes into them (construction, `reset`, each step's `__call__` or `k
 questions the runtime asks them when a run is set up) is made inside a `try`, which costs
 nothing until something is raised; what is raised there, `SystemExit` included and only
 `KeyboardInterrupt` left alone, becomes a `PluginFailure` (`contain`). Their results are
-checked before the runtime uses them: an array of the right class, shape and dtype on the
-numpy path (`vectors_problem`, `truth_problem`), the right number of values on the scalar
-path, and finite sums on both (`blame` names the behaviour that returned NaN or infinity).
+checked before the runtime uses them: on the numpy path, at every call, an array of the right
+class, shape and dtype (`vectors_problem`, `truth_problem`: one comparison each); on the
+scalar path, a kernel's list in full (`kernel_vectors_problem`, `kernel_truth_problem`) on
+the calls that may be its first of the run, and its values where they are summed; on both,
+finite sums (`blame` names the behaviour that returned NaN or infinity).
 """
 
 from __future__ import annotations
