@@ -292,7 +292,9 @@ def _short(exc: ValidationError) -> str:
 def _call(fn: Callable, what: str, failures: list[str]):
     try:
         return fn(), True
-    except Exception as exc:
+    except KeyboardInterrupt:
+        raise
+    except BaseException as exc:  # a class under test calling sys.exit fails, not pytest
         tb = traceback.extract_tb(exc.__traceback__)[-1]
         failures.append(f"{what} raised {type(exc).__name__}: {exc} (at {tb.filename}:{tb.lineno})")
         return None, False

@@ -10,6 +10,7 @@ name can hold, is refused before any command runs.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 from collections.abc import Callable
@@ -125,8 +126,13 @@ def cmd_run(args: argparse.Namespace) -> int:
         team = team or compile_team(scenario)
         live = start_live_view(team, vectors, args)
     limit = args.steps or scenario.spec.steps
+    # With --json, stdout is the summary alone: what the run's code prints goes to stderr.
+    printed = contextlib.redirect_stdout(sys.stderr) if args.json else contextlib.nullcontext()
     try:
-        with Progress(limit, label="running", detail="1 trial", quiet=args.quiet) as progress:
+        with (
+            printed,
+            Progress(limit, label="running", detail="1 trial", quiet=args.quiet) as progress,
+        ):
             team, result = simulate(
                 scenario,
                 seed=args.seed,

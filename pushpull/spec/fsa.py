@@ -154,12 +154,15 @@ def unbound_trigger(node: TriggerNode, registry: Registry | None = None) -> Trig
         return _Parameters(node.name, node.params)
     if cls.describe is Trigger.describe:
         return _Parameters(node.name, node.params)
-    trig = cls.__new__(cls)
-    trig.params = node.params
-    try:
-        trig.describe()
+    try:  # a plugin's class may fail in any way here: it is then shown by its parameters
+        trig = cls.__new__(cls)
+        trig.params = node.params
+        if not isinstance(trig.describe(), str):
+            return _Parameters(node.name, node.params)
         trig.watches()
-    except (AttributeError, TypeError, ValueError, KeyError, IndexError):
+    except KeyboardInterrupt:
+        raise
+    except BaseException:  # (a plugin's sys.exit included)
         return _Parameters(node.name, node.params)
     return trig
 
