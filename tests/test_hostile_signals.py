@@ -106,11 +106,13 @@ def test_an_interruption_at_any_moment_leaves_no_trace_and_a_run_that_resumes(
             os.kill(pid, signal.SIGKILL)
         assert not left, f"{where}: processes outlived the run: {left}"
         assert not any(word in err for word in NEVER), f"{where}:\n{err}"
-        assert proc.returncode in (0, 130), f"{where}: exit {proc.returncode}\n{err}"
+        # 130: pushpull stopped on the signal; -signum: it came as the process was exiting, after
+        # pushpull's handlers were gone (the signal's own action ended it, printing nothing).
+        assert proc.returncode in (0, 130, -signum), f"{where}: exit {proc.returncode}\n{err}"
         if proc.returncode == 0:
             continue  # it ended before the signal came
         interrupted += 1
-        assert "interrupted" in err, f"{where}:\n{err}"
+        assert proc.returncode == -signum or "interrupted" in err, f"{where}:\n{err}"
         raw = (out / "trials.csv").read_bytes() if (out / "trials.csv").exists() else b""
         assert raw == b"" or raw.endswith(b"\n"), f"{where}: a torn row"
         lines = raw.splitlines(keepends=True)
