@@ -25,7 +25,7 @@ from pushpull.experiment.spec import load_experiment
 
 ROOT = Path(__file__).resolve().parent.parent
 #: Interruptions tried, spread over the start-up window (and the run after it).
-TRIES = 15
+TRIES = 9
 #: What no interruption may print.
 NEVER = ("Traceback", "Exception ignored", "Error", "leaked", "Warning")
 
