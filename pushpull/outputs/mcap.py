@@ -133,6 +133,7 @@ def read_recording(path: str | Path) -> dict[str, Any]:
     """
     from pushpull.spec.admission import (
         admit,
+        agent_roles,
         check_values,
         check_world,
         estimate_trace,
@@ -170,9 +171,7 @@ def read_recording(path: str | Path) -> dict[str, Any]:
         f"reading {name} ({t_count:,} steps of {n:,} robots)",
         "Read it where more memory is free, or record a shorter run.",
     )
-    role_of = [""] * n
-    for role, (a, b) in world["roles"].items():
-        role_of[a:b] = [role] * (b - a)
+    role_of = agent_roles(world)
     n_states = np.array([len(world["states"][r]) for r in role_of], dtype=np.int64)
     transitions = world.get("transitions")
     n_fired = (

@@ -77,11 +77,9 @@ class Trace:
     @property
     def agent_roles(self) -> list[str]:
         """The role of each agent, by agent index."""
-        roles = [""] * self.n_agents
-        for role, (a, b) in self.world["roles"].items():
-            for i in range(a, b):
-                roles[i] = role
-        return roles
+        from pushpull.spec.admission import agent_roles
+
+        return agent_roles(self.world)
 
     def state_name(self, t: int, agent: int) -> str:
         return self.world["states"][self.agent_roles[agent]][int(self.state[t, agent])]
@@ -266,19 +264,16 @@ def _coordinate(cell: str, what: str) -> float:
 
 
 def _names(names: list[str]) -> dict[str, int]:
-    """Each name's index, also under the form a spreadsheet-safe CSV writer gives it
-    (`escaping.csv_cell`); a name itself wins over another's written form."""
-    out: dict[str, int] = {}
-    for k, s in enumerate(names):
-        written = csv_cell(s)
-        if isinstance(written, str) and written != s:
-            out[written] = k
-    out.update({s: k for k, s in enumerate(names)})
+    """Each name's index under the cell pushpull writes for it (`escaping.csv_cell`, one cell
+    per name), and under the name itself for a file written before names were escaped; a
+    written cell wins over another name that reads the same."""
+    out = {s: k for k, s in enumerate(names)}
+    out.update({str(csv_cell(s)): k for k, s in enumerate(names)})
     return out
 
 
 def _read_csv(path: Path, world: dict[str, Any], summary: str) -> tuple[np.ndarray, np.ndarray]:
-    from pushpull.spec.admission import admit, estimate_trace
+    from pushpull.spec.admission import admit, agent_roles, estimate_trace
 
     name = str(path)
     text = read_text(path, DATA_LIMIT, what="trace.csv")
@@ -304,9 +299,7 @@ def _read_csv(path: Path, world: dict[str, Any], summary: str) -> tuple[np.ndarr
         f"reading {display_path(path)} ({most:,} rows of {n:,} robots)",
         "Read it where more memory is free, or write a shorter run.",
     )
-    role_of = [""] * n
-    for role, (a, b) in world["roles"].items():
-        role_of[a:b] = [role] * (b - a)
+    role_of = agent_roles(world)
     role_cells = {r: {r, str(csv_cell(r))} for r in world["roles"]}
     index = {r: _names(world["states"][r]) for r in world["roles"]}
     pos = np.zeros((steps_most, n, 2))

@@ -563,12 +563,21 @@ def n_agents(world: dict[str, Any]) -> int:
     return max((b for _, b in world["roles"].values()), default=0)
 
 
+def agent_roles(world: dict[str, Any]) -> list[str]:
+    """The role of each robot of a checked world, by robot index."""
+    roles = [""] * n_agents(world)
+    for role, (a, b) in world["roles"].items():
+        roles[a:b] = [role] * (b - a)
+    return roles
+
+
 __all__ = [
     "COORD_LIMIT",
     "Estimate",
     "TooBig",
     "admit",
     "admit_figure",
+    "agent_roles",
     "check_values",
     "check_world",
     "estimate_run",
